@@ -10,21 +10,22 @@ by bench/corpus_fold.py rather than here, since each costs a minute or more.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from origami_ros.pattern.formats import load_any
-from origami_ros.sim.folding import REACHED_FRACTION, fold_pattern
+from origami_ros.pattern.types import FOLD_CONTROL, Keyframe
+from origami_ros.sim import Simulation
+from origami_ros.sim.folding import DRIVE_DAMPING_RATIO, DRIVE_OMEGA_DT, REACHED_FRACTION, fold_pattern
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
 FOLDING = ["origamisimulator/simpleVertex.svg", "origamisimulator/squareBase.svg", "origamisimulator/birdBase.svg",
-           "origamisimulator/miura-ori.svg", "fold/diagonal-cp.fold"]
+           "origamisimulator/miura-ori.svg", "origamisimulator/waterbomb.svg", "origamisimulator/hypar.svg",
+           "fold/diagonal-cp.fold"]
 NOT_YET_FOLDING = {
-    "origamisimulator/hypar.svg": "tears within 7 steps, in the air too: its facets must bend to fold, and the "
-                                  "crease drive outpulls the edge constraints of its thin facets (strain > 50 %)",
-    "origamisimulator/waterbomb.svg": "stops short: about 89 % of the way; 20 of 466 creases fold the wrong way "
-                                      "through 180 deg (no self-contact keeps facets apart)",
     "origamisimulator/BoxPleatPyramid.fold": "runs stable and warning-free (test_large_pattern.py) but folds only "
                                              "about 11 % of the way in 3 s, at about 5 steps/s",
 }
@@ -40,6 +41,24 @@ def test_corpus_pattern_folds_to_80_percent_of_its_targets(name):
     assert report.run.warnings == {}
     assert report.run.max_edge_strain < 0.05
     assert report.fraction >= REACHED_FRACTION, report.reason
+    # no crease ends on the wrong side of flat: unseeded, 20 of the waterbomb's did
+    wrong_side = np.sign(report.angles_reached) != np.sign(report.angles_commanded)
+    assert not wrong_side.any(), f"{wrong_side.sum()} creases folded the wrong way"
+
+
+@pytest.mark.parametrize("name", FOLDING)
+def test_corpus_drive_stays_inside_explicit_stepping(name):
+    path = CORPUS / name
+    if not path.exists():
+        pytest.skip(f"corpus not found at {CORPUS}")
+    pattern = dataclasses.replace(load_any(path), profile=(Keyframe(0.0, {FOLD_CONTROL: 0.0}),
+                                                           Keyframe(1.0, {FOLD_CONTROL: 1.0})))
+    creases = Simulation.from_pattern(pattern).creases
+    weights, dampers = creases.stability_limited_drive(DRIVE_OMEGA_DT, DRIVE_DAMPING_RATIO)
+    dt = creases.model.opt.timestep
+    assert creases.stiffest_frequency_squared(weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.001
+    # unbounded, hypar's dampers reached 33 / timestep and tore it apart within seven steps
+    assert creases.stiffest_frequency_squared(dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.001
 
 
 def test_every_corpus_pattern_is_accounted_for():

@@ -187,11 +187,18 @@ class CreaseForces:
         if top > omega ** 2:
             weights = weights * (omega ** 2 / top)
         dampers = 2.0 * damping_ratio * np.sqrt(weights * inertia)
+        # the same holds for the dampers, explicit too: a thin facet whose crease end points move
+        # more than its wing (an obtuse triangle) has far less inertia than the wing estimate, and
+        # its damping rate would pass 2 / timestep (hypar: 33 / timestep) and blow up within steps
+        damping_rate = self.stiffest_frequency_squared(dampers)
+        if damping_rate > 2.0 * damping_ratio * omega:
+            dampers = dampers * (2.0 * damping_ratio * omega / damping_rate)
         return weights, dampers
 
     def stiffest_frequency_squared(self, weights: np.ndarray, iterations: int = 60) -> float:
         """Largest eigenvalue (rad^2/s^2) of M^-1 K for crease springs with (C,) weights k L, by
-        power iteration on the mass-scaled stiffness (K = sum of w g g^T over creases)."""
+        power iteration on the mass-scaled stiffness (K = sum of w g g^T over creases). Given
+        dampers c L instead, it is the largest damping rate of M^-1 C, 1/s."""
         verts = self.table.vertices
         if not len(verts):
             return 0.0
@@ -213,6 +220,38 @@ class CreaseForces:
             value = float(np.sum(out * vector))
             vector = out
         return value
+
+    def branch_seed(self, angles: np.ndarray, regularization: float = 1e-9) -> np.ndarray:
+        """Out-of-plane vertex offsets (V,) m that give the flat sheet the fold angles ``angles``
+        (C,) rad, NaN for creases left free, in the least-squares sense, to first order.
+
+        A flat sheet is a bifurcation point: every crease can leave it either way, and with all of
+        them starting at once the sheet may take a branch that folds some creases the wrong way.
+        To first order any out-of-plane motion keeps triangles rigid and the angles are linear in
+        it, so a small seed picks the commanded branch. Only vertices that slide along z move.
+        """
+        verts = self.table.vertices
+        _, grad = fold_angles_and_gradients(self.positions(), verts)
+        movable = self._slide_dofs[:, 2] >= 0
+        rows = np.isfinite(angles)
+        g = np.zeros((len(verts), len(self.body_ids)))
+        np.add.at(g, (np.repeat(np.arange(len(verts)), 4), verts.ravel()), grad[:, :, 2].ravel())
+        g = g[rows][:, movable]
+        normal = g.T @ g
+        scale = max(float(np.trace(normal)) / max(len(normal), 1), 1e-30)
+        z = np.linalg.solve(normal + regularization * scale * np.eye(len(normal)), g.T @ angles[rows])
+        out = np.zeros(len(self.body_ids))
+        out[movable] = z
+        return out
+
+    def z_qpos_addresses(self) -> np.ndarray:
+        """(V,) qpos address of each vertex's z slide joint, -1 where it has none."""
+        adr = np.full(len(self.body_ids), -1, dtype=int)
+        dofs = self._slide_dofs[:, 2]
+        for v, dof in enumerate(dofs):
+            if dof >= 0:
+                adr[v] = self.model.jnt_qposadr[self.model.dof_jntid[dof]]
+        return adr
 
     def rest_angles(self, fold_fraction: float) -> np.ndarray:
         """(C,) rest angles with the fold schedule applied: rest + f (target - rest) where targeted."""

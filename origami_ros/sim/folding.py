@@ -30,6 +30,12 @@ REACHED_FRACTION = 0.9
 # such springs inside explicit stepping's limit), damped near critically.
 DRIVE_OMEGA_DT = 0.15
 DRIVE_DAMPING_RATIO = 0.7
+# The sheet starts this fraction of the way to its targets, bent out of plane along the commanded
+# branch (CreaseForces.branch_seed), and the schedule ramps on from there.
+SEED_FRACTION = 0.02
+# ... scaled down where needed so that no edge starts stretched by more than this (the seed keeps
+# triangles rigid to first order only)
+SEED_MAX_STRAIN = 0.005
 
 
 @dataclass(frozen=True)
@@ -68,17 +74,50 @@ class FoldReport:
         return "\n".join(lines)
 
 
+def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = SEED_MAX_STRAIN) -> float:
+    """Make ``sim`` start bent out of plane toward ``fraction`` of its creases' targets.
+
+    The seed is linear in the offsets while edge lengths change with their square, so it is
+    scaled down until the start pose stretches no edge more than ``max_strain``. Returns the
+    scale applied (1: the full seed).
+    """
+    creases = sim.creases
+    wanted = np.where(np.isnan(creases.table.target), np.nan, creases.rest_angles(fraction) - creases.start_angles)
+    offsets = creases.branch_seed(wanted)
+    addresses = creases.z_qpos_addresses()
+    moved = addresses >= 0
+    flat = sim.model.qpos0.copy()
+
+    def start_at(scale: float) -> float:
+        start = flat.copy()
+        start[addresses[moved]] += scale * offsets[moved]
+        sim.start_qpos = start
+        sim.reset()
+        return sim.edge_strain()
+
+    scale = 1.0
+    strain = start_at(scale)
+    for _ in range(8):  # strain is quadratic in the scale only for small seeds: a few rounds settle it
+        if strain <= max_strain:
+            break
+        scale *= math.sqrt(max_strain / strain) * 0.999
+        strain = start_at(scale)
+    return scale
+
+
 def has_own_creases(pattern: CreasePattern) -> bool:
     """True when the pattern sets crease stiffness itself (then folding uses it as given)."""
     return pattern.creases.stiffness > 0 or any(ln.stiffness for ln in pattern.lines)
 
 
 def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settings: SimSettings | None = None,
-                 on_step: Callable[[Simulation], None] | None = None, in_air: bool = False) -> FoldReport:
+                 on_step: Callable[[Simulation], None] | None = None, in_air: bool = False,
+                 seeded: bool = True) -> FoldReport:
     """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time.
 
     in_air: fold without gravity and contact, as Origami Simulator does; otherwise the sheet folds
-    on the ground under gravity with the scene's objects, as its effects declare.
+    on the ground under gravity with the scene's objects, as its effects declare. seeded: start
+    bent slightly along the commanded branch (SEED_FRACTION) instead of exactly flat.
     """
     if in_air:
         pattern = dataclasses.replace(pattern, effects=Effects(contacts=frozenset(), gravity=False,
@@ -90,13 +129,16 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     if not targeted:
         raise PatternError(Problem(f"pattern '{pattern.name}'", "no crease has a target angle, so there is "
                                                                "nothing to fold to"))
-    schedule = (Keyframe(0.0, {FOLD_CONTROL: 0.0}), Keyframe(RAMP_FRACTION * seconds, {FOLD_CONTROL: to}))
+    seed = min(SEED_FRACTION, to) if seeded else 0.0
+    schedule = (Keyframe(0.0, {FOLD_CONTROL: seed}), Keyframe(RAMP_FRACTION * seconds, {FOLD_CONTROL: to}))
     sim = Simulation.from_pattern(dataclasses.replace(pattern, profile=schedule), settings)
     if not has_own_creases(pattern) and sim.creases is not None:
         # each crease becomes a spring as stiff as explicit stepping allows for its own panels,
         # so small and large panels fold alike and gravity barely bends them
         sim.creases.weights, sim.creases.dampers = sim.creases.stability_limited_drive(DRIVE_OMEGA_DT,
                                                                                        DRIVE_DAMPING_RATIO)
+    if seed > 0 and sim.creases is not None:
+        seed_commanded_branch(sim, seed)
     run = run_episode(sim, seconds, on_step=on_step)
     lines = sim.crease_lines()
     start = sim.creases.start_angles if sim.creases is not None else np.zeros(len(lines))

@@ -64,6 +64,9 @@ class Simulation:
         self._home = np.array([self.data.qpos[a] for a in self._qpos_adr])
         self.track = ProfileTrack.from_pattern(self.pattern)
         self._edge_rest = None
+        # (nq,) pose that reset() starts from instead of the flat one (qpos0 is MuJoCo's reference
+        # configuration, so moving it would move the reference, not the sheet)
+        self.start_qpos: np.ndarray | None = None
         self.reset()
         table = crease_table(built)
         scheduled = FOLD_CONTROL in self.track.tracks
@@ -88,6 +91,8 @@ class Simulation:
     # --- state -----------------------------------------------------------------------------
     def reset(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
+        if self.start_qpos is not None:
+            self.data.qpos[:] = self.start_qpos
         if getattr(self, "creases", None) is not None:
             self.creases.reset_tracking()
         self.data.ctrl[self._actuator_ids] = self.track.targets_at(0.0, self.control_names) \

@@ -1,11 +1,11 @@
 """Real crease patterns from other tools fold to at least 80 % of their target angles within 3 s.
 
 The command is 90 % of each crease's target; getting 90 % of the way there means reaching at
-least 81 % of the target, without NaN, MuJoCo warnings or torn panels. The sheets fold in the air
-(no gravity, no contact), as in Origami Simulator, whose library most of them come from; on the
-ground the bird base gets only 72 % of the way (docs/corpus.md). The patterns that do not
-yet fold are listed in NOT_YET_FOLDING with what happens (see docs/corpus.md); they are measured
-by bench/corpus_fold.py rather than here, since each costs a minute or more.
+least 81 % of the target, without NaN, MuJoCo warnings, torn panels or a crease on the wrong side.
+The sheets fold in the air (no gravity, no contact), as in Origami Simulator, whose library most of
+them come from; on the ground several stop short (docs/corpus.md). The pattern that does not yet
+fold is listed in NOT_YET_FOLDING with what happens; it is measured by bench/corpus_fold.py rather
+than here, since one fold of it costs about 15 minutes.
 """
 
 from __future__ import annotations
@@ -26,8 +26,10 @@ FOLDING = ["origamisimulator/simpleVertex.svg", "origamisimulator/squareBase.svg
            "origamisimulator/miura-ori.svg", "origamisimulator/waterbomb.svg", "origamisimulator/hypar.svg",
            "fold/diagonal-cp.fold"]
 NOT_YET_FOLDING = {
-    "origamisimulator/BoxPleatPyramid.fold": "runs stable and warning-free (test_large_pattern.py) but folds only "
-                                             "about 11 % of the way in 3 s, at about 5 steps/s",
+    "origamisimulator/BoxPleatPyramid.fold": "stable and warning-free (test_large_pattern.py) but frustrated: its "
+                                             "grid vertices fold about one line at a time, so folding every crease "
+                                             "at once gets 60 % of the way in 3 s, with 292 creases pushed to the "
+                                             "wrong side (bench/corpus_fold.py --large, about 15 min)",
 }
 
 

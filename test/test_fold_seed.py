@@ -8,11 +8,12 @@ import dataclasses
 import numpy as np
 import pytest
 
+from origami_ros.pattern.errors import PatternError
 from origami_ros.pattern.formats import load_any
 from origami_ros.pattern.types import FOLD_CONTROL, Effects, Keyframe
 from origami_ros.sim import Simulation
 from origami_ros.sim.folding import (DRIVE_DAMPING_RATIO, DRIVE_OMEGA_DT, SEED_FRACTION, SEED_MAX_STRAIN,
-                                     seed_commanded_branch)
+                                     fold_pattern, seed_commanded_branch)
 
 # A waterbomb base: diagonals valley, midlines mountain, in SVG user units (Origami Simulator colours)
 WATERBOMB_BASE = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
@@ -83,3 +84,16 @@ def test_drive_damping_stays_inside_explicit_stepping_on_thin_facets(tmp_path):
     assert creases.stiffest_frequency_squared(weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.001
     assert creases.stiffest_frequency_squared(dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.001
 
+
+
+def test_mass_scaling_keeps_the_folded_form_of_a_pattern_that_needs_no_bending(tmp_path):
+    pattern = _load(tmp_path, WATERBOMB_BASE, "waterbomb_base")
+    plain = fold_pattern(pattern, to=0.6, seconds=1.0, in_air=True)
+    heavy = fold_pattern(pattern, to=0.6, seconds=1.0, in_air=True, mass_scale=10.0)
+    assert plain.run.stable and heavy.run.stable
+    assert np.degrees(np.max(np.abs(heavy.angles_reached - plain.angles_reached))) < 3.0
+
+
+def test_mass_scaling_is_refused_on_the_ground(tmp_path):
+    with pytest.raises(PatternError, match="mass_scale"):
+        fold_pattern(_load(tmp_path, WATERBOMB_BASE, "waterbomb_base"), to=0.6, seconds=0.1, mass_scale=10.0)

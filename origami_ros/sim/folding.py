@@ -42,7 +42,10 @@ SEED_MAX_STRAIN = 0.005
 class FoldReport:
     """Result of folding. angles_reached and angles_commanded: (C,) rad for the judged creases;
     fraction: 1 - sum |reached - commanded| / sum |commanded - start| (1 = every crease there);
-    reached: fraction >= REACHED_FRACTION; run: the RunReport."""
+    reached: fraction >= REACHED_FRACTION; run: the RunReport. seed_angle: the largest fold angle
+    (rad) the start seed gave any crease (0: started flat); a seed far below SEED_FRACTION of the
+    targets means the commanded fold stretches the sheet at once: its creases cannot all start
+    folding together with rigid panels."""
 
     to: float
     angles_reached: np.ndarray
@@ -50,6 +53,7 @@ class FoldReport:
     fraction: float
     reached: bool
     run: RunReport
+    seed_angle: float = 0.0
 
     @property
     def reason(self) -> str:
@@ -66,6 +70,7 @@ class FoldReport:
         lines = [self.run.summary(),
                  f"fold target        {100 * self.to:.0f} % of the creases' target angles",
                  f"creases judged     {len(self.angles_commanded)}",
+                 f"start seed         largest crease {math.degrees(self.seed_angle):.3f} deg out of flat",
                  f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles"]
         if len(reached_deg):
             err = np.abs(reached_deg - commanded_deg)
@@ -86,6 +91,10 @@ def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = 
     offsets = creases.branch_seed(wanted)
     addresses = creases.z_qpos_addresses()
     moved = addresses >= 0
+    if moved.any():
+        # lift rather than sink (a uniform lift changes no angle): a sheet on the ground must not
+        # start inside it
+        offsets[moved] -= offsets[moved].min()
     flat = sim.model.qpos0.copy()
 
     def start_at(scale: float) -> float:
@@ -112,12 +121,15 @@ def has_own_creases(pattern: CreasePattern) -> bool:
 
 def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settings: SimSettings | None = None,
                  on_step: Callable[[Simulation], None] | None = None, in_air: bool = False,
-                 seeded: bool = True) -> FoldReport:
+                 seeded: bool = True, mass_scale: float = 1.0) -> FoldReport:
     """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time.
 
     in_air: fold without gravity and contact, as Origami Simulator does; otherwise the sheet folds
     on the ground under gravity with the scene's objects, as its effects declare. seeded: start
-    bent slightly along the commanded branch (SEED_FRACTION) instead of exactly flat.
+    bent slightly along the commanded branch (SEED_FRACTION) instead of exactly flat. mass_scale
+    (in the air only): multiply every mass, as explicit codes do for quasi-static runs; the
+    automatic drive may then be that much stiffer at the same timestep, so creases outpull panel
+    bending sooner, while the folded form of a pattern that folds without bending stays the same.
     """
     if in_air:
         pattern = dataclasses.replace(pattern, effects=Effects(contacts=frozenset(), gravity=False,
@@ -132,6 +144,12 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     seed = min(SEED_FRACTION, to) if seeded else 0.0
     schedule = (Keyframe(0.0, {FOLD_CONTROL: seed}), Keyframe(RAMP_FRACTION * seconds, {FOLD_CONTROL: to}))
     sim = Simulation.from_pattern(dataclasses.replace(pattern, profile=schedule), settings)
+    if mass_scale != 1.0:
+        if not in_air:
+            raise PatternError(Problem("mass_scale", "mass scaling is for folds in the air only: on the "
+                                                     "ground it would change the sheet's weight and contacts"))
+        sim.model.body_mass[1:] *= mass_scale
+        sim.model.body_inertia[1:] *= mass_scale
     if not has_own_creases(pattern) and sim.creases is not None:
         # each crease becomes a spring as stiff as explicit stepping allows for its own panels,
         # so small and large panels fold alike and gravity barely bends them
@@ -139,6 +157,9 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
                                                                                        DRIVE_DAMPING_RATIO)
     if seed > 0 and sim.creases is not None:
         seed_commanded_branch(sim, seed)
+        seed_angle = float(np.max(np.abs(sim.creases.angles() - sim.creases.start_angles), initial=0.0))
+    else:
+        seed_angle = 0.0
     run = run_episode(sim, seconds, on_step=on_step)
     lines = sim.crease_lines()
     start = sim.creases.start_angles if sim.creases is not None else np.zeros(len(lines))
@@ -158,4 +179,4 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     else:
         fraction = 1.0
     reached = run.stable and fraction >= REACHED_FRACTION
-    return FoldReport(to, reached_angles, commanded, fraction, reached, run)
+    return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle)

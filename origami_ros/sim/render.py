@@ -22,7 +22,7 @@ def default_camera(sim: Simulation) -> mujoco.MjvCamera:
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = 0.5 * (lo + hi)
-    cam.distance = max(0.25, 2.2 * float(np.linalg.norm(hi - lo)))
+    cam.distance = max(0.08, 2.2 * float(np.linalg.norm(hi - lo)))
     cam.azimuth = 135.0
     cam.elevation = -25.0
     return cam

@@ -1,0 +1,96 @@
+"""Fold every crease pattern of the corpus, in the air and on the ground, and report how far it got.
+
+    .venv/bin/python bench/corpus_fold.py [--to 0.9] [--seconds 3] [--large] [--images docs/img]
+
+Each pattern is imported with load_any (a refusal is reported with its reason), folded with
+fold_pattern at the default preset, and judged as `origami fold` judges it. --large includes
+patterns over LARGE_KEY_POINTS key points (BoxPleatPyramid: about 25 minutes of wall time per fold
+on this machine; in the air only). --images writes a PNG of each pattern's last folded state in the
+air. --mass-scale passes fold_pattern's quasi-static mass scaling to the in-air fold; --free-facets
+turns panel bending off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+
+from origami_ros.pattern.errors import PatternError  # noqa: E402
+from origami_ros.pattern.formats import load_any  # noqa: E402
+from origami_ros.sim.folding import fold_pattern  # noqa: E402
+
+CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
+LARGE_KEY_POINTS = 1000
+
+
+def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, mass_scale: float = 1.0) -> str:
+    last = {}
+
+    def keep(sim):
+        last["sim"] = sim
+
+    start = time.perf_counter()
+    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, mass_scale=mass_scale)
+    wall = time.perf_counter() - start
+    wrong = int(np.sum(np.sign(report.angles_reached) != np.sign(report.angles_commanded)))
+    if image is not None and "sim" in last:
+        from origami_ros.sim.render import Recorder, default_camera
+
+        sim = last["sim"]
+        recorder = Recorder(sim, camera=default_camera(sim))  # framed on the folded form
+        recorder.save(image)
+        recorder.close()
+    verdict = "reached" if report.reached else ("diverged" if not report.run.stable else "short")
+    return (f"{verdict}: {100 * report.fraction:.1f} % of the way, {wrong} on the wrong side, strain "
+            f"{100 * report.run.max_edge_strain:.2f} %, {report.run.steps / wall:,.0f} steps/s, {wall:.0f} s wall")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--to", type=float, default=0.9)
+    parser.add_argument("--seconds", type=float, default=3.0)
+    parser.add_argument("--large", action="store_true", help="include patterns of over 1000 key points")
+    parser.add_argument("--images", default=None, help="folder for PNGs of the folded forms")
+    parser.add_argument("--only", default=None, help="only patterns whose file name contains this")
+    parser.add_argument("--mass-scale", type=float, default=1.0, help="fold_pattern's mass_scale, in the air")
+    parser.add_argument("--free-facets", action="store_true",
+                        help="turn panel bending off, so the triangles of a panel hinge freely")
+    args = parser.parse_args()
+    images = Path(args.images) if args.images else None
+    table = ["| pattern | key points / lines | in the air | on the ground |", "| --- | --- | --- | --- |"]
+    for path in sorted(p for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold")):
+        name = str(path.relative_to(CORPUS))
+        if args.only and args.only not in name:
+            continue
+        try:
+            pattern = load_any(path)
+        except PatternError as error:
+            table.append(f"| {name} | refused: {str(error).splitlines()[0]} | | |")
+            print(table[-1], flush=True)
+            continue
+        if args.free_facets:
+            pattern = dataclasses.replace(pattern, effects=dataclasses.replace(pattern.effects, bending=False))
+        size = f"{len(pattern.key_points)} / {len(pattern.lines)}"
+        if len(pattern.key_points) > LARGE_KEY_POINTS and not args.large:
+            table.append(f"| {name} | {size} | skipped (--large) | skipped (--large) |")
+            print(table[-1], flush=True)
+            continue
+        image = images / f"corpus_{path.stem}.png" if images else None
+        air = fold_row(pattern, args.to, args.seconds, True, image, args.mass_scale)
+        # the ground run of a large pattern would double a long wait for a column nobody needs
+        ground = fold_row(pattern, args.to, args.seconds, False, None) \
+            if len(pattern.key_points) <= LARGE_KEY_POINTS else "not run"
+        table.append(f"| {name} | {size} | {air} | {ground} |")
+        print(table[-1], flush=True)
+    print("\n".join(table))
+
+
+if __name__ == "__main__":
+    main()

@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: venv demo test bench clean
+.PHONY: venv fold-js demo test bench clean
 
 $(STAMP): requirements.txt setup.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -23,7 +23,13 @@ demo: $(STAMP)
 	$(VENV)/bin/origami demo --out results/demo
 	$(VENV)/bin/origami study --out results/study
 
-test: $(STAMP)
+# the FOLD format's reference library, for test/test_fold_interop.py (skipped without node)
+fold-js:
+	@if [ -d test/fold_js/node_modules/fold ]; then :; \
+	elif command -v npm >/dev/null; then npm ci --prefix test/fold_js --no-audit --no-fund --silent; \
+	else echo "npm not found: test/test_fold_interop.py will be skipped"; fi
+
+test: $(STAMP) fold-js
 	$(PY) -m pytest -q test
 
 bench: $(STAMP)

@@ -20,7 +20,6 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
 
 from origami_ros.pattern.errors import PatternError  # noqa: E402
 from origami_ros.pattern.formats import load_any  # noqa: E402
@@ -39,7 +38,7 @@ def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | Non
     start = time.perf_counter()
     report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, mass_scale=mass_scale)
     wall = time.perf_counter() - start
-    wrong = int(np.sum(np.sign(report.angles_reached) != np.sign(report.angles_commanded)))
+    wrong = report.wrong_side
     if image is not None and "sim" in last:
         from origami_ros.sim.render import Recorder, default_camera
 

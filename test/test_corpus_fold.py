@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from origami_ros.pattern.formats import load_any
@@ -44,8 +43,7 @@ def test_corpus_pattern_folds_to_80_percent_of_its_targets(name):
     assert report.run.max_edge_strain < 0.05
     assert report.fraction >= REACHED_FRACTION, report.reason
     # no crease ends on the wrong side of flat: unseeded, 20 of the waterbomb's did
-    wrong_side = np.sign(report.angles_reached) != np.sign(report.angles_commanded)
-    assert not wrong_side.any(), f"{wrong_side.sum()} creases folded the wrong way"
+    assert report.wrong_side == 0, f"{report.wrong_side} creases folded the wrong way"
 
 
 @pytest.mark.parametrize("name", FOLDING)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import math
 
+import numpy as np
 import pytest
 import yaml
 
@@ -64,3 +65,15 @@ def test_fold_refuses_a_pattern_without_targets(tmp_path, capsys):
     del data["lines"][1]["target_angle_deg"]
     assert main(["fold", _write(tmp_path, data)]) == 2
     assert "no crease has a target angle" in capsys.readouterr().err
+
+
+def test_the_reason_counts_creases_folded_the_wrong_way():
+    from types import SimpleNamespace
+
+    from origami_ros.sim.folding import FoldReport
+
+    commanded = np.radians([90.0, -90.0, 90.0])
+    reached = np.radians([80.0, 85.0, -10.0])  # the second and third ended on the other side of flat
+    report = FoldReport(0.9, reached, commanded, 0.2, False, SimpleNamespace(stable=True, divergence=None))
+    assert report.wrong_side == 2
+    assert report.reason.endswith("; 2 of 3 folded the wrong way")

@@ -2,7 +2,8 @@
 
 The fold schedule ramps every targeted crease's rest angle from its start to ``to`` x target over
 the first RAMP_FRACTION of the run, then holds; the crease springs pull the sheet along, with
-gravity, the ground and the scene's objects acting as usual.
+gravity, the ground and the scene's objects acting as usual. The sheet starts bent a little along
+the commanded branch (seed_commanded_branch), since a flat sheet could leave in any direction.
 """
 
 from __future__ import annotations
@@ -60,9 +61,16 @@ class FoldReport:
         if not self.run.stable:
             return f"diverged: {self.run.divergence}"
         if not self.reached:
+            wrong = self.wrong_side
             return (f"target not reached: creases got {100 * self.fraction:.0f} % of the way to the commanded "
-                    f"angles (needed {100 * REACHED_FRACTION:.0f} %)")
+                    f"angles (needed {100 * REACHED_FRACTION:.0f} %)"
+                    + (f"; {wrong} of {len(self.angles_commanded)} folded the wrong way" if wrong else ""))
         return "target reached"
+
+    @property
+    def wrong_side(self) -> int:
+        """Judged creases that ended on the other side of flat from their command."""
+        return int(np.sum(np.sign(self.angles_reached) != np.sign(self.angles_commanded)))
 
     def summary(self) -> str:
         reached_deg = np.degrees(self.angles_reached)
@@ -71,7 +79,8 @@ class FoldReport:
                  f"fold target        {100 * self.to:.0f} % of the creases' target angles",
                  f"creases judged     {len(self.angles_commanded)}",
                  f"start seed         largest crease {math.degrees(self.seed_angle):.3f} deg out of flat",
-                 f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles"]
+                 f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles",
+                 f"wrong side         {self.wrong_side} creases ended folded the other way"]
         if len(reached_deg):
             err = np.abs(reached_deg - commanded_deg)
             lines.append(f"angle error        mean {err.mean():.2f} deg, largest {err.max():.2f} deg")
@@ -87,7 +96,8 @@ def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = 
     scale applied (1: the full seed).
     """
     creases = sim.creases
-    wanted = np.where(np.isnan(creases.table.target), np.nan, creases.rest_angles(fraction) - creases.start_angles)
+    # toward the targets from where the sheet starts (not from a rest angle the pattern may set)
+    wanted = fraction * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
     offsets = creases.branch_seed(wanted)
     addresses = creases.z_qpos_addresses()
     moved = addresses >= 0

@@ -4,10 +4,9 @@
 
 Each pattern is imported with load_any (a refusal is reported with its reason), folded with
 fold_pattern at the default preset, and judged as `origami fold` judges it. --large includes
-patterns over LARGE_KEY_POINTS key points (BoxPleatPyramid: about 25 minutes of wall time per fold
+patterns over LARGE_KEY_POINTS key points (BoxPleatPyramid: about 15 minutes of wall time per fold
 on this machine; in the air only). --images writes a PNG of each pattern's last folded state in the
-air. --mass-scale passes fold_pattern's quasi-static mass scaling to the in-air fold; --free-facets
-turns panel bending off.
+air. --free-facets turns panel bending off, so the triangles of a panel hinge freely.
 """
 
 from __future__ import annotations
@@ -29,14 +28,14 @@ CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 LARGE_KEY_POINTS = 1000
 
 
-def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, mass_scale: float = 1.0) -> str:
+def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None) -> str:
     last = {}
 
     def keep(sim):
         last["sim"] = sim
 
     start = time.perf_counter()
-    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, mass_scale=mass_scale)
+    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep)
     wall = time.perf_counter() - start
     wrong = report.wrong_side
     if image is not None and "sim" in last:
@@ -58,7 +57,6 @@ def main() -> None:
     parser.add_argument("--large", action="store_true", help="include patterns of over 1000 key points")
     parser.add_argument("--images", default=None, help="folder for PNGs of the folded forms")
     parser.add_argument("--only", default=None, help="only patterns whose file name contains this")
-    parser.add_argument("--mass-scale", type=float, default=1.0, help="fold_pattern's mass_scale, in the air")
     parser.add_argument("--free-facets", action="store_true",
                         help="turn panel bending off, so the triangles of a panel hinge freely")
     args = parser.parse_args()
@@ -82,7 +80,7 @@ def main() -> None:
             print(table[-1], flush=True)
             continue
         image = images / f"corpus_{path.stem}.png" if images else None
-        air = fold_row(pattern, args.to, args.seconds, True, image, args.mass_scale)
+        air = fold_row(pattern, args.to, args.seconds, True, image)
         # the ground run of a large pattern would double a long wait for a column nobody needs
         ground = fold_row(pattern, args.to, args.seconds, False, None) \
             if len(pattern.key_points) <= LARGE_KEY_POINTS else "not run"

@@ -13,12 +13,15 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from dense_modes import largest_rate
 from origami_ros.pattern.formats import load_any
 from origami_ros.pattern.types import FOLD_CONTROL, Keyframe
 from origami_ros.sim import Simulation
-from origami_ros.sim.folding import DRIVE_DAMPING_RATIO, DRIVE_OMEGA_DT, REACHED_FRACTION, fold_pattern
+from origami_ros.sim.folding import (DRIVE_DAMPING_RATIO, DRIVE_OMEGA_DT, MIN_JUDGED_ANGLE, REACHED_FRACTION,
+                                     SEED_FRACTION, fold_pattern, seed_commanded_branch)
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
 FOLDING = ["origamisimulator/simpleVertex.svg", "origamisimulator/squareBase.svg", "origamisimulator/birdBase.svg",
@@ -56,9 +59,10 @@ def test_corpus_drive_stays_inside_explicit_stepping(name):
     creases = Simulation.from_pattern(pattern).creases
     weights, dampers = creases.stability_limited_drive(DRIVE_OMEGA_DT, DRIVE_DAMPING_RATIO)
     dt = creases.model.opt.timestep
-    assert creases.stiffest_frequency_squared(weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.001
+    # by a dense eigen-solve, independent of the drive's own power iteration
+    assert largest_rate(creases, weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.01
     # unbounded, hypar's dampers reached 33 / timestep and tore it apart within seven steps
-    assert creases.stiffest_frequency_squared(dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.001
+    assert largest_rate(creases, dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.01
 
 
 def test_every_corpus_pattern_is_accounted_for():
@@ -67,3 +71,22 @@ def test_every_corpus_pattern_is_accounted_for():
     on_disk = {str(p.relative_to(CORPUS)) for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold")}
     refused_at_import = {"fold/simple.fold", "fold/squaretwist.fold"}  # folded forms: test_corpus_import.py
     assert on_disk == set(FOLDING) | set(NOT_YET_FOLDING) | refused_at_import
+
+
+@pytest.mark.parametrize("name", FOLDING + ["origamisimulator/BoxPleatPyramid.fold"])
+def test_the_seed_starts_every_crease_its_own_way_except_on_the_box_pleat(name):
+    path = CORPUS / name
+    if not path.exists():
+        pytest.skip(f"corpus not found at {CORPUS}")
+    pattern = dataclasses.replace(load_any(path), profile=(Keyframe(0.0, {FOLD_CONTROL: 0.0}),
+                                                           Keyframe(1.0, {FOLD_CONTROL: 1.0})))
+    sim = Simulation.from_pattern(pattern)
+    seed_commanded_branch(sim, SEED_FRACTION)
+    creases = sim.creases
+    judged = np.abs(creases.table.target) >= MIN_JUDGED_ANGLE  # NaN compares False
+    started = np.sign(creases.angles()[judged]) != np.sign(creases.table.target[judged])
+    if name in NOT_YET_FOLDING:
+        # grid vertices that fold both their lines: no flat-panel start suits every crease
+        assert started.sum() > 0.1 * judged.sum()
+    else:
+        assert started.sum() == 0

@@ -8,12 +8,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from origami_ros.pattern.errors import PatternError
 from origami_ros.pattern.formats import load_any
 from origami_ros.pattern.types import FOLD_CONTROL, Effects, Keyframe
+from dense_modes import largest_rate
 from origami_ros.sim import Simulation
 from origami_ros.sim.folding import (DRIVE_DAMPING_RATIO, DRIVE_OMEGA_DT, SEED_FRACTION, SEED_MAX_STRAIN,
-                                     fold_pattern, seed_commanded_branch)
+                                     seed_commanded_branch)
 
 # A waterbomb base: diagonals valley, midlines mountain, in SVG user units (Origami Simulator colours)
 WATERBOMB_BASE = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
@@ -23,11 +23,12 @@ WATERBOMB_BASE = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100
 </svg>"""
 
 # Long thin facets whose crease end points sit far from their wing's foot (obtuse triangles): the
-# wing-inertia estimate of a crease's inertia is far too large for them.
+# wing-inertia estimate of a crease's inertia is far too large for them, and dampers sized from it
+# would damp at about 4 / timestep, where explicit stepping needs under 2.
 SLIVERS = """<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
-<polygon points="0,0 100,0 100,6 0,6" stroke="#000000" fill="none"/>
-<line x1="0" y1="6" x2="60" y2="0" stroke="#0000ff"/><line x1="60" y1="0" x2="100" y2="6" stroke="#ff00ff"/>
-<line x1="60" y1="0" x2="40" y2="6" stroke="#ff0000"/>
+<polygon points="0,0 100,0 100,2 0,2" stroke="#000000" fill="none"/>
+<line x1="0" y1="2" x2="90" y2="0" stroke="#0000ff"/><line x1="90" y1="0" x2="100" y2="2" stroke="#ff00ff"/>
+<line x1="90" y1="0" x2="10" y2="2" stroke="#ff0000"/>
 </svg>"""
 
 
@@ -56,7 +57,7 @@ def test_seed_starts_every_targeted_crease_on_its_commanded_side(tmp_path):
     assert sim.edge_strain() <= SEED_MAX_STRAIN * 1.0001
 
 
-def test_seed_survives_reset_and_stays_off_the_reference_pose(tmp_path):
+def test_seed_survives_reset_and_seeding_twice_gives_the_same_start(tmp_path):
     sim = _scheduled(_load(tmp_path, WATERBOMB_BASE, "waterbomb_base"))
     seed_commanded_branch(sim, SEED_FRACTION)
     first = sim.creases.angles().copy()
@@ -64,8 +65,9 @@ def test_seed_survives_reset_and_stays_off_the_reference_pose(tmp_path):
         sim.step()
     sim.reset()
     assert np.allclose(sim.creases.angles(), first)
-    # MuJoCo's reference configuration stays the flat sheet (moving qpos0 would not move the sheet)
-    assert np.allclose(sim.model.qpos0[sim.creases.z_qpos_addresses()[sim.creases.z_qpos_addresses() >= 0]], 0.0)
+    # seeding again starts from the flat sheet, not from the last seed
+    seed_commanded_branch(sim, SEED_FRACTION)
+    assert np.allclose(sim.creases.angles(), first)
 
 
 def test_seed_is_capped_by_the_strain_it_may_cause(tmp_path):
@@ -81,19 +83,10 @@ def test_drive_damping_stays_inside_explicit_stepping_on_thin_facets(tmp_path):
     creases = sim.creases
     weights, dampers = creases.stability_limited_drive(DRIVE_OMEGA_DT, DRIVE_DAMPING_RATIO)
     dt = sim.model.opt.timestep
-    assert creases.stiffest_frequency_squared(weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.001
-    assert creases.stiffest_frequency_squared(dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.001
+    # the fixture needs the cap: dampers sized from the wing inertia alone would blow up
+    uncapped = 2.0 * DRIVE_DAMPING_RATIO * np.sqrt(weights * creases.wing_inertia())
+    assert largest_rate(creases, uncapped) * dt > 2.0
+    # checked by a dense eigen-solve, not by the power iteration the drive itself uses
+    assert largest_rate(creases, weights) * dt ** 2 <= DRIVE_OMEGA_DT ** 2 * 1.01
+    assert largest_rate(creases, dampers) * dt <= 2 * DRIVE_DAMPING_RATIO * DRIVE_OMEGA_DT * 1.01
 
-
-
-def test_mass_scaling_keeps_the_folded_form_of_a_pattern_that_needs_no_bending(tmp_path):
-    pattern = _load(tmp_path, WATERBOMB_BASE, "waterbomb_base")
-    plain = fold_pattern(pattern, to=0.6, seconds=1.0, in_air=True)
-    heavy = fold_pattern(pattern, to=0.6, seconds=1.0, in_air=True, mass_scale=10.0)
-    assert plain.run.stable and heavy.run.stable
-    assert np.degrees(np.max(np.abs(heavy.angles_reached - plain.angles_reached))) < 3.0
-
-
-def test_mass_scaling_is_refused_on_the_ground(tmp_path):
-    with pytest.raises(PatternError, match="mass_scale"):
-        fold_pattern(_load(tmp_path, WATERBOMB_BASE, "waterbomb_base"), to=0.6, seconds=0.1, mass_scale=10.0)

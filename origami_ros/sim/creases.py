@@ -46,17 +46,32 @@ class CreaseTable:
         return bool(len(self.line)) and bool(np.any(self.stiffness > 0) or np.any(self.damping > 0))
 
 
-def crease_table(built: BuiltModel) -> CreaseTable:
-    """Find, for every crease line, the two triangles (one per panel) that hinge about it."""
-    pattern: CreasePattern = built.pattern
-    mesh = built.mesh
-    index = {n: i for i, n in enumerate(pattern.key_point_names)}
+def _triangles_by_edge(mesh) -> dict[frozenset, list[tuple[int, tuple[int, int, int]]]]:
+    """Mesh edge {u, v} -> [(panel index, (u, v, w) the triangle running that edge counter-clockwise)]."""
     by_edge: dict[frozenset, list[tuple[int, tuple[int, int, int]]]] = {}
     for p, pm in enumerate(mesh.panels):
         for tri in pm.triangles:
             a, b, c = (int(v) for v in tri)
             for u, v, w in ((a, b, c), (b, c, a), (c, a, b)):
                 by_edge.setdefault(frozenset((u, v)), []).append((p, (u, v, w)))
+    return by_edge
+
+
+def panel_interior_hinges(built: BuiltModel) -> np.ndarray:
+    """(H, 4) vertex indices (i, j, k, l) of every mesh edge inside a panel, laid out as a crease's
+    (two triangles of the same panel): the lines along which a panel would bend."""
+    rows = [(i, j, k, l) for hits in _triangles_by_edge(built.mesh).values()
+            if len(hits) == 2 and hits[0][0] == hits[1][0]
+            for (_, (i, j, k)), (_, (_, _, l)) in [hits]]
+    return np.array(rows, dtype=int).reshape(-1, 4)
+
+
+def crease_table(built: BuiltModel) -> CreaseTable:
+    """Find, for every crease line, the two triangles (one per panel) that hinge about it."""
+    pattern: CreasePattern = built.pattern
+    mesh = built.mesh
+    index = {n: i for i, n in enumerate(pattern.key_point_names)}
+    by_edge = _triangles_by_edge(mesh)
     rows = []
     defaults = pattern.creases
     for li, line in enumerate(pattern.lines):
@@ -136,6 +151,13 @@ class CreaseForces:
                 if model.body_weldid[body] != 0:  # fixed to the world: nothing to push
                     self._general.append(v)
         self._used = np.unique(self.table.vertices) if len(self.table.line) else np.zeros(0, int)
+        self._interior = panel_interior_hinges(built)
+        # z slides a seed may move: not actuated (an actuator would pull it back at once) nor limited
+        actuated = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)
+                    if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT}
+        self._seedable = np.array([dof >= 0 and int(model.dof_jntid[dof]) not in actuated
+                                   and not model.jnt_limited[model.dof_jntid[dof]]
+                                   for dof in self._slide_dofs[:, 2]], dtype=bool)
         self._last = None
         self.start_angles = self.angles()
         self.rest = np.where(np.isnan(self.table.rest), self.start_angles, self.table.rest)
@@ -165,40 +187,47 @@ class CreaseForces:
         """Forget the angle history (after a reset to the start pose)."""
         self._last = self.start_angles.copy() if hasattr(self, "start_angles") else None
 
+    def wing_inertia(self) -> np.ndarray:
+        """(C,) kg m^2: each crease's two wing vertices' moment of inertia about it (the drive's
+        estimate of a crease's inertia; too large where a facet is thin and obtuse)."""
+        verts = self.table.vertices
+        x = self.positions()
+        inertia = np.zeros(len(verts))
+        a, b = x[verts[:, 0]], x[verts[:, 1]]
+        e = (b - a) / np.linalg.norm(b - a, axis=1)[:, None]
+        for w in (2, 3):
+            wing = x[verts[:, w]]
+            r = wing - a - np.einsum("ij,ij->i", wing - a, e)[:, None] * e
+            inertia += self.model.body_mass[self.body_ids[verts[:, w]]] * np.einsum("ij,ij->i", r, r)
+        return inertia
+
     def stability_limited_drive(self, omega_dt: float, damping_ratio: float) -> tuple[np.ndarray, np.ndarray]:
         """Per-crease (k L, c L) that make every crease a spring of angular frequency omega_dt / timestep
         with the given damping ratio, from the inertia of its two wing vertices about it."""
         m = self.model
-        verts = self.table.vertices
-        x = self.positions()
-        inertia = np.zeros(len(verts))
-        for w in (2, 3):
-            wing = x[verts[:, w]]
-            a, b = x[verts[:, 0]], x[verts[:, 1]]
-            e = (b - a) / np.linalg.norm(b - a, axis=1)[:, None]
-            r = wing - a - np.einsum("ij,ij->i", wing - a, e)[:, None] * e
-            mass = m.body_mass[self.body_ids[verts[:, w]]]
-            inertia += mass * np.einsum("ij,ij->i", r, r)
+        inertia = self.wing_inertia()
         omega = omega_dt / m.opt.timestep
         weights = inertia * omega ** 2
         # many springs meeting at one key point stiffen it beyond each spring's own estimate: scale
         # all of them so the stiffest mode of M^-1 K stays at omega
-        top = self.stiffest_frequency_squared(weights)
+        top = self.largest_eigenvalue(weights)
         if top > omega ** 2:
             weights = weights * (omega ** 2 / top)
         dampers = 2.0 * damping_ratio * np.sqrt(weights * inertia)
         # the same holds for the dampers, explicit too: a thin facet whose crease end points move
         # more than its wing (an obtuse triangle) has far less inertia than the wing estimate, and
         # its damping rate would pass 2 / timestep (hypar: 33 / timestep) and blow up within steps
-        damping_rate = self.stiffest_frequency_squared(dampers)
+        damping_rate = self.largest_eigenvalue(dampers)
         if damping_rate > 2.0 * damping_ratio * omega:
             dampers = dampers * (2.0 * damping_ratio * omega / damping_rate)
         return weights, dampers
 
-    def stiffest_frequency_squared(self, weights: np.ndarray, iterations: int = 60) -> float:
-        """Largest eigenvalue (rad^2/s^2) of M^-1 K for crease springs with (C,) weights k L, by
-        power iteration on the mass-scaled stiffness (K = sum of w g g^T over creases). Given
-        dampers c L instead, it is the largest damping rate of M^-1 C, 1/s."""
+    def largest_eigenvalue(self, weights: np.ndarray, iterations: int = 200) -> float:
+        """Largest eigenvalue of M^-1 (sum over creases of w g g^T), by power iteration on its
+        mass-scaled form: for spring weights w = k L the stiffest crease mode's angular frequency
+        squared, rad^2/s^2; for dampers w = c L the fastest damping rate, 1/s. Power iteration
+        approaches the largest eigenvalue from below; 200 iterations come within 0.2 % of a dense
+        solve on the corpus patterns (60 fell 1.5 % short on hypar)."""
         verts = self.table.vertices
         if not len(verts):
             return 0.0
@@ -221,35 +250,41 @@ class CreaseForces:
             vector = out
         return value
 
-    def branch_seed(self, angles: np.ndarray, regularization: float = 1e-9) -> np.ndarray:
-        """Out-of-plane vertex offsets (V,) m that give the flat sheet the fold angles ``angles``
-        (C,) rad, NaN for creases left free, in the least-squares sense, to first order.
+    def branch_seed(self, angle_changes: np.ndarray, regularization: float = 1e-9) -> np.ndarray:
+        """Out-of-plane vertex offsets (V,) m that change the fold angles by ``angle_changes`` (C,) rad
+        (NaN for creases left free) while keeping every panel flat, in the least-squares sense and to
+        first order about the current pose (call it on the flat sheet).
 
         A flat sheet is a bifurcation point: every crease can leave it either way, and with all of
         them starting at once the sheet may take a branch that folds some creases the wrong way.
         To first order any out-of-plane motion keeps triangles rigid and the angles are linear in
-        it, so a small seed picks the commanded branch. Only vertices that slide along z move.
+        it, so a small seed picks the commanded branch; rows for the mesh edges inside panels, asked
+        to stay at 0, keep panels of several triangles from bending. Only vertices on unactuated,
+        unlimited z slides move; key points merged into one body move as one.
         """
-        verts = self.table.vertices
-        _, grad = fold_angles_and_gradients(self.positions(), verts)
-        movable = self._slide_dofs[:, 2] >= 0
-        rows = np.isfinite(angles)
-        g = np.zeros((len(verts), len(self.body_ids)))
-        np.add.at(g, (np.repeat(np.arange(len(verts)), 4), verts.ravel()), grad[:, :, 2].ravel())
-        g = g[rows][:, movable]
+        x = self.positions()
+        rows = np.isfinite(angle_changes)
+        quads = np.concatenate([self.table.vertices[rows], self._interior])
+        wanted = np.concatenate([angle_changes[rows], np.zeros(len(self._interior))])
+        _, grad = fold_angles_and_gradients(x, quads)
+        bodies, column = np.unique(self.body_ids, return_inverse=True)
+        seedable = np.zeros(len(bodies), dtype=bool)
+        seedable[column[self._seedable]] = True
+        g = np.zeros((len(quads), len(bodies)))
+        np.add.at(g, (np.repeat(np.arange(len(quads)), 4), column[quads].ravel()), grad[:, :, 2].ravel())
+        g = g[:, seedable]
         normal = g.T @ g
         scale = max(float(np.trace(normal)) / max(len(normal), 1), 1e-30)
-        z = np.linalg.solve(normal + regularization * scale * np.eye(len(normal)), g.T @ angles[rows])
-        out = np.zeros(len(self.body_ids))
-        out[movable] = z
-        return out
+        z = np.linalg.solve(normal + regularization * scale * np.eye(len(normal)), g.T @ wanted)
+        per_body = np.zeros(len(bodies))
+        per_body[seedable] = z
+        return per_body[column]
 
     def z_qpos_addresses(self) -> np.ndarray:
-        """(V,) qpos address of each vertex's z slide joint, -1 where it has none."""
+        """(V,) qpos address of each vertex's z slide joint where a seed may move it, else -1."""
         adr = np.full(len(self.body_ids), -1, dtype=int)
-        dofs = self._slide_dofs[:, 2]
-        for v, dof in enumerate(dofs):
-            if dof >= 0:
+        for v, dof in enumerate(self._slide_dofs[:, 2]):
+            if self._seedable[v]:
                 adr[v] = self.model.jnt_qposadr[self.model.dof_jntid[dof]]
         return adr
 

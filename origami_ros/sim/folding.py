@@ -43,10 +43,11 @@ SEED_MAX_STRAIN = 0.005
 class FoldReport:
     """Result of folding. angles_reached and angles_commanded: (C,) rad for the judged creases;
     fraction: 1 - sum |reached - commanded| / sum |commanded - start| (1 = every crease there);
-    reached: fraction >= REACHED_FRACTION; run: the RunReport. seed_angle: the largest fold angle
-    (rad) the start seed gave any crease (0: started flat); a seed far below SEED_FRACTION of the
-    targets means the commanded fold stretches the sheet at once: its creases cannot all start
-    folding together with rigid panels."""
+    reached: fraction >= REACHED_FRACTION; run: the RunReport. seed_angle: the largest fold-angle
+    change (rad) the start seed gave any crease (0: no seed). seed_wrong_side: judged creases the
+    seed started on the wrong side of flat. The seed is the least-squares best small motion that
+    keeps panels flat, so creases it cannot start their own way are a sign (not a proof) that the
+    commanded fold cannot begin with every crease at once."""
 
     to: float
     angles_reached: np.ndarray
@@ -55,6 +56,7 @@ class FoldReport:
     reached: bool
     run: RunReport
     seed_angle: float = 0.0
+    seed_wrong_side: int = 0
 
     @property
     def reason(self) -> str:
@@ -64,7 +66,10 @@ class FoldReport:
             wrong = self.wrong_side
             return (f"target not reached: creases got {100 * self.fraction:.0f} % of the way to the commanded "
                     f"angles (needed {100 * REACHED_FRACTION:.0f} %)"
-                    + (f"; {wrong} of {len(self.angles_commanded)} folded the wrong way" if wrong else ""))
+                    + (f"; {wrong} of {len(self.angles_commanded)} folded the wrong way" if wrong else "")
+                    + (f"; the best small start that keeps panels flat turns {self.seed_wrong_side} of them the "
+                       f"wrong way, so its creases cannot all fold at once (fold in stages, or let panels bend)"
+                       if self.seed_wrong_side else ""))
         return "target reached"
 
     @property
@@ -78,7 +83,8 @@ class FoldReport:
         lines = [self.run.summary(),
                  f"fold target        {100 * self.to:.0f} % of the creases' target angles",
                  f"creases judged     {len(self.angles_commanded)}",
-                 f"start seed         largest crease {math.degrees(self.seed_angle):.3f} deg out of flat",
+                 f"start seed         largest crease {math.degrees(self.seed_angle):.3f} deg from the start pose, "
+                 f"{self.seed_wrong_side} creases on the wrong side",
                  f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles",
                  f"wrong side         {self.wrong_side} creases ended folded the other way"]
         if len(reached_deg):
@@ -91,20 +97,24 @@ class FoldReport:
 def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = SEED_MAX_STRAIN) -> float:
     """Make ``sim`` start bent out of plane toward ``fraction`` of its creases' targets.
 
-    The seed is linear in the offsets while edge lengths change with their square, so it is
-    scaled down until the start pose stretches no edge more than ``max_strain``. Returns the
-    scale applied (1: the full seed).
+    The seed (CreaseForces.branch_seed, linearised at the flat start) is linear in the offsets
+    while edge lengths change with their square, so it is scaled down until the start pose
+    stretches no edge more than ``max_strain``. On the ground it is lifted so that no vertex starts
+    below the sheet, unless a crease vertex cannot move in z (then a lift would change angles).
+    Returns the scale applied (1: the full seed).
     """
+    sim.start_qpos = None
+    sim.reset()
     creases = sim.creases
     # toward the targets from where the sheet starts (not from a rest angle the pattern may set)
     wanted = fraction * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
     offsets = creases.branch_seed(wanted)
     addresses = creases.z_qpos_addresses()
     moved = addresses >= 0
-    if moved.any():
-        # lift rather than sink (a uniform lift changes no angle): a sheet on the ground must not
-        # start inside it
-        offsets[moved] -= offsets[moved].min()
+    on_ground = "sheet-ground" in sim.pattern.effects.contact_pairs(len(sim.pattern.objects))
+    targeted = creases.table.vertices[np.isfinite(wanted)]
+    if on_ground and moved.any() and moved[targeted].all():
+        offsets[moved] -= offsets[moved].min()  # a uniform lift of every crease vertex changes no angle
     flat = sim.model.qpos0.copy()
 
     def start_at(scale: float) -> float:
@@ -116,7 +126,7 @@ def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = 
 
     scale = 1.0
     strain = start_at(scale)
-    for _ in range(8):  # strain is quadratic in the scale only for small seeds: a few rounds settle it
+    for _ in range(20):  # strain is quadratic in the scale only for small seeds: a few rounds settle it
         if strain <= max_strain:
             break
         scale *= math.sqrt(max_strain / strain) * 0.999
@@ -131,15 +141,12 @@ def has_own_creases(pattern: CreasePattern) -> bool:
 
 def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settings: SimSettings | None = None,
                  on_step: Callable[[Simulation], None] | None = None, in_air: bool = False,
-                 seeded: bool = True, mass_scale: float = 1.0) -> FoldReport:
+                 seeded: bool = True) -> FoldReport:
     """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time.
 
     in_air: fold without gravity and contact, as Origami Simulator does; otherwise the sheet folds
     on the ground under gravity with the scene's objects, as its effects declare. seeded: start
-    bent slightly along the commanded branch (SEED_FRACTION) instead of exactly flat. mass_scale
-    (in the air only): multiply every mass, as explicit codes do for quasi-static runs; the
-    automatic drive may then be that much stiffer at the same timestep, so creases outpull panel
-    bending sooner, while the folded form of a pattern that folds without bending stays the same.
+    bent slightly along the commanded branch (seed_commanded_branch) instead of exactly flat.
     """
     if in_air:
         pattern = dataclasses.replace(pattern, effects=Effects(contacts=frozenset(), gravity=False,
@@ -154,22 +161,16 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     seed = min(SEED_FRACTION, to) if seeded else 0.0
     schedule = (Keyframe(0.0, {FOLD_CONTROL: seed}), Keyframe(RAMP_FRACTION * seconds, {FOLD_CONTROL: to}))
     sim = Simulation.from_pattern(dataclasses.replace(pattern, profile=schedule), settings)
-    if mass_scale != 1.0:
-        if not in_air:
-            raise PatternError(Problem("mass_scale", "mass scaling is for folds in the air only: on the "
-                                                     "ground it would change the sheet's weight and contacts"))
-        sim.model.body_mass[1:] *= mass_scale
-        sim.model.body_inertia[1:] *= mass_scale
     if not has_own_creases(pattern) and sim.creases is not None:
         # each crease becomes a spring as stiff as explicit stepping allows for its own panels,
         # so small and large panels fold alike and gravity barely bends them
         sim.creases.weights, sim.creases.dampers = sim.creases.stability_limited_drive(DRIVE_OMEGA_DT,
                                                                                        DRIVE_DAMPING_RATIO)
+    seed_angle, seed_side = 0.0, None
     if seed > 0 and sim.creases is not None:
         seed_commanded_branch(sim, seed)
-        seed_angle = float(np.max(np.abs(sim.creases.angles() - sim.creases.start_angles), initial=0.0))
-    else:
-        seed_angle = 0.0
+        seed_side = sim.creases.angles() - sim.creases.start_angles
+        seed_angle = float(np.max(np.abs(seed_side), initial=0.0))
     run = run_episode(sim, seconds, on_step=on_step)
     lines = sim.crease_lines()
     start = sim.creases.start_angles if sim.creases is not None else np.zeros(len(lines))
@@ -189,4 +190,6 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     else:
         fraction = 1.0
     reached = run.stable and fraction >= REACHED_FRACTION
-    return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle)
+    seed_wrong_side = 0 if seed_side is None else \
+        int(np.sum(np.sign(seed_side[judged]) != np.sign(commanded - start[judged])))
+    return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle, seed_wrong_side)

@@ -49,14 +49,18 @@ def test_corpus_pattern_folds_to_80_percent_of_its_targets(name):
     assert report.wrong_side == 0, f"{report.wrong_side} creases folded the wrong way"
 
 
-@pytest.mark.parametrize("name", FOLDING)
-def test_corpus_drive_stays_inside_explicit_stepping(name):
+def _scheduled(name: str) -> Simulation:
+    """The corpus pattern ``name`` as a Simulation with a fold schedule (skips without the corpus)."""
     path = CORPUS / name
     if not path.exists():
         pytest.skip(f"corpus not found at {CORPUS}")
-    pattern = dataclasses.replace(load_any(path), profile=(Keyframe(0.0, {FOLD_CONTROL: 0.0}),
-                                                           Keyframe(1.0, {FOLD_CONTROL: 1.0})))
-    creases = Simulation.from_pattern(pattern).creases
+    return Simulation.from_pattern(dataclasses.replace(load_any(path), profile=(
+        Keyframe(0.0, {FOLD_CONTROL: 0.0}), Keyframe(1.0, {FOLD_CONTROL: 1.0}))))
+
+
+@pytest.mark.parametrize("name", FOLDING)
+def test_corpus_drive_stays_inside_explicit_stepping(name):
+    creases = _scheduled(name).creases
     weights, dampers = creases.stability_limited_drive(DRIVE_OMEGA_DT, DRIVE_DAMPING_RATIO)
     dt = creases.model.opt.timestep
     # by a dense eigen-solve, independent of the drive's own power iteration
@@ -75,12 +79,7 @@ def test_every_corpus_pattern_is_accounted_for():
 
 @pytest.mark.parametrize("name", FOLDING + ["origamisimulator/BoxPleatPyramid.fold"])
 def test_the_seed_starts_every_crease_its_own_way_except_on_the_box_pleat(name):
-    path = CORPUS / name
-    if not path.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
-    pattern = dataclasses.replace(load_any(path), profile=(Keyframe(0.0, {FOLD_CONTROL: 0.0}),
-                                                           Keyframe(1.0, {FOLD_CONTROL: 1.0})))
-    sim = Simulation.from_pattern(pattern)
+    sim = _scheduled(name)
     seed_commanded_branch(sim, SEED_FRACTION)
     creases = sim.creases
     judged = np.abs(creases.table.target) >= MIN_JUDGED_ANGLE  # NaN compares False

@@ -30,7 +30,7 @@ FOLDING = ["origamisimulator/simpleVertex.svg", "origamisimulator/squareBase.svg
 NOT_YET_FOLDING = {
     "origamisimulator/BoxPleatPyramid.fold": "stable and warning-free (test_large_pattern.py) but frustrated: its "
                                              "grid vertices fold about one line at a time, so folding every crease "
-                                             "at once gets 60 % of the way in 3 s, with 292 creases pushed to the "
+                                             "at once gets 57 % of the way in 3 s, with 312 creases pushed to the "
                                              "wrong side (bench/corpus_fold.py --large, about 15 min)",
 }
 

@@ -135,7 +135,10 @@ def cmd_fold(args: argparse.Namespace) -> int:
         recorder.close()
         print(f"rendered           {args.render}")
     if not report.reached:
-        print(f"error: {report.reason}", file=sys.stderr)
+        # one line: on the ground, say how to fold as Origami Simulator does
+        hint = " (folded on the ground; --in-air folds without gravity and contact)" \
+            if not args.in_air and report.run.stable else ""
+        print(f"error: {report.reason}{hint}", file=sys.stderr)
         return 1
     return 0
 

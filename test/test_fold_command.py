@@ -57,7 +57,10 @@ def test_fold_exits_nonzero_with_a_reason_when_not_reached(tmp_path, capsys):
     data = copy.deepcopy(SHEET)
     data["lines"][1]["stiffness"] = 1e-5
     assert main(["fold", _write(tmp_path, data), "--to", "1.0", "--seconds", "1.0"]) == 1
-    assert "target not reached" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "target not reached" in err
+    assert "--in-air folds without gravity" in err  # folded on the ground: say how to fold as OS does
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_fold_refuses_a_pattern_without_targets(tmp_path, capsys):

@@ -190,6 +190,10 @@ def _ball_start(v1, tip, panel_corners) -> tuple[float, float, float]:
     v1, tip = np.asarray(v1, dtype=float), np.asarray(tip, dtype=float)
     centre = v1 + BALL_AT_ARM_FRACTION * (tip - v1)
     clearance = BALL_RADIUS_M + BALL_CLEARANCE_M
-    while np.min(np.linalg.norm(surface - centre, axis=1)) < clearance:
+    # the sphere only rises, so samples already a clearance away sideways can never hold it: dropping
+    # them keeps the answer and makes the search about 8x cheaper (it ran on every evaluation)
+    offset = surface[:, :2] - centre[:2]
+    surface = surface[np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2) < clearance]
+    while len(surface) and np.min(np.linalg.norm(surface - centre, axis=1)) < clearance:
         centre[2] += 0.0005
     return (0.0, float(centre[1]), float(centre[2]))

@@ -138,10 +138,6 @@ def rad_s2_to_profile_acceleration(accel_rad_s2: float) -> int:
     return max(units, 1) if accel_rad_s2 > 0 else 0
 
 
-def profile_velocity_to_rad_s(units: int) -> float:
-    return units * RAD_S_PER_VELOCITY_UNIT
-
-
 def to_signed32(value: int) -> int:
     """A 4-byte control-table value read as unsigned, back to signed."""
     value &= 0xFFFFFFFF

@@ -182,16 +182,6 @@ class DynamixelBus(MotorBus):
     def read_moving(self, motor_id: int) -> bool:
         return bool(self._read("read moving", motor_id, ADDR_MOVING, 1))
 
-    def read_present_position(self, motor_id: int) -> int:
-        return to_signed32(self._read("read present position", motor_id, ADDR_PRESENT_POSITION, 4))
-
-    def read_item(self, motor_id: int, address: int, size: int) -> int:
-        """Any control-table item (unsigned), for tools and tests."""
-        return self._read(f"read address {address}", motor_id, address, size)
-
-    def write_item(self, motor_id: int, address: int, size: int, value: int) -> None:
-        self._write(f"write address {address}", motor_id, address, size, value)
-
     def reboot(self, motor_id: int) -> None:
         port = self._require_port()
         result, error = self._guarded("reboot", motor_id, lambda: self._packet.reboot(port, motor_id))

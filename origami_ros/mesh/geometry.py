@@ -26,25 +26,10 @@ def signed_area(polygon: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def point_in_polygon(point: np.ndarray, polygon: np.ndarray) -> bool:
-    """Even-odd test of a point (2,) against a polygon (N, 2); points on the boundary count as outside."""
-    x, y = float(point[0]), float(point[1])
-    inside = False
-    n = len(polygon)
-    for i in range(n):
-        x1, y1 = polygon[i]
-        x2, y2 = polygon[(i + 1) % n]
-        if (y1 > y) != (y2 > y):
-            x_cross = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-            if x < x_cross:
-                inside = not inside
-    return inside
-
-
 def points_in_polygon(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
     """Even-odd test of many points (M, 2) against one polygon (N, 2) at once; returns (M,) bool.
 
-    The same rule as ``point_in_polygon``, vectorised over the points (a loop over the N edges only).
+    Ray casting, vectorised over the points (a loop over the N edges only).
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     x, y = points[:, 0], points[:, 1]
@@ -67,13 +52,6 @@ def distances_to_segments(point: np.ndarray, starts: np.ndarray, ends: np.ndarra
     denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
     t = np.clip(np.einsum("ij,ij->i", point - starts, ab) / denom, 0.0, 1.0)
     return np.linalg.norm(point - (starts + t[:, None] * ab), axis=1)
-
-
-def distance_to_segment(point: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """Distance (m) from a point (2,) to the segment a-b (each (2,))."""
-    ab = b - a
-    t = float(np.clip(np.dot(point - a, ab) / max(np.dot(ab, ab), 1e-300), 0.0, 1.0))
-    return float(np.linalg.norm(point - (a + t * ab)))
 
 
 def segment_crossings(starts: np.ndarray, ends: np.ndarray, endpoint_ids: np.ndarray

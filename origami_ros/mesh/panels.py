@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -55,6 +56,12 @@ class PlanarGraph:
     edges: dict
     cycles: tuple[tuple[int, ...], ...]
     areas: tuple[float, ...]
+
+    @cached_property
+    def lookup(self) -> "_Lookup":
+        """Arrays for locating panel seeds, built once per graph (the editor detects every panel of
+        a pattern against one shared graph)."""
+        return _lookup(self)
 
     def bounded_faces(self) -> list[tuple[tuple[int, ...], float]]:
         return [(c, a) for c, a in zip(self.cycles, self.areas) if a > 0]
@@ -208,14 +215,13 @@ def _shape_problem(polygon: np.ndarray, names: tuple[str, ...]) -> str | None:
 class _Lookup:
     """Arrays for locating seeds and checking regions, built once per detection.
 
-    starts, ends: (E, 2) line ends, m. faces: bounded face cycles; face_areas: (F,) m^2, ascending;
+    starts, ends: (E, 2) line ends, m. faces: bounded face cycles, smallest area first;
     face_boxes: (F, 4) xmin, ymin, xmax, ymax, m; face_of: directed edge (u, v) -> face position.
     """
 
     starts: np.ndarray
     ends: np.ndarray
     faces: tuple[tuple[int, ...], ...]
-    face_areas: np.ndarray
     face_boxes: np.ndarray
     face_of: dict
 
@@ -230,8 +236,7 @@ def _lookup(graph: PlanarGraph) -> _Lookup:
     for f, c in enumerate(cycles):
         for k in range(len(c)):
             face_of[(c[k], c[(k + 1) % len(c)])] = f
-    return _Lookup(graph.points[pairs[:, 0]], graph.points[pairs[:, 1]], cycles,
-                   np.array([a for _, a in faces], dtype=float), boxes, face_of)
+    return _Lookup(graph.points[pairs[:, 0]], graph.points[pairs[:, 1]], cycles, boxes, face_of)
 
 
 def detect_panels(pattern: CreasePattern, graph: PlanarGraph | None = None) -> tuple[Panel, ...]:
@@ -239,7 +244,7 @@ def detect_panels(pattern: CreasePattern, graph: PlanarGraph | None = None) -> t
     graph = graph or build_graph(pattern)
     index = {kp.name: i for i, kp in enumerate(pattern.key_points)}
     crease_edges = {frozenset((index[ln.start], index[ln.end])) for ln in pattern.lines if ln.kind == "crease"}
-    lookup = _lookup(graph)
+    lookup = graph.lookup
     problems: list[Problem] = []
     panels: list[Panel] = []
     seen: dict[frozenset, str] = {}

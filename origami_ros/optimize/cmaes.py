@@ -158,18 +158,26 @@ def _score_and_info(value: Any) -> tuple[float, dict]:
     return score, info
 
 
-def _write_atomically(path: Path, state: _State) -> None:
+def write_atomically(path: Path, payload: bytes, durable: bool = False) -> None:
+    """Write ``payload`` through a temporary file and a rename, so readers never see half a file;
+    durable: fsync before the rename (a checkpoint must survive a power cut)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            pickle.dump({"version": CHECKPOINT_VERSION, "state": state}, f, protocol=pickle.HIGHEST_PROTOCOL)
-            f.flush()
-            os.fsync(f.fileno())
+            f.write(payload)
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _write_checkpoint(path: Path, state: _State) -> None:
+    write_atomically(path, pickle.dumps({"version": CHECKPOINT_VERSION, "state": state},
+                                        protocol=pickle.HIGHEST_PROTOCOL), durable=True)
 
 
 def load_checkpoint(path: str | Path) -> CmaesLog:
@@ -266,7 +274,7 @@ def cmaes(objective: Objective, *, bounds: Sequence[Sequence[float]], generation
 
     def save() -> None:
         if path is not None:
-            _write_atomically(path, state)
+            _write_checkpoint(path, state)
 
     def finish_generation(record: Generation) -> None:
         state.generations.append(record)

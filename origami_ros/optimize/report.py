@@ -67,6 +67,15 @@ class TopCheck:
     nearest_gap_unit: float
 
 
+def _pyplot():
+    """matplotlib.pyplot on the Agg backend (files only: no display on a CI machine or a robot)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
 def _load_sweep(out_dir: Path) -> tuple[dict | None, Grid | None]:
     if not (out_dir / SWEEP_CSV).exists():
         return None, None
@@ -131,10 +140,7 @@ def top_designs(data: dict, fraction: float = TOP_FRACTION) -> np.ndarray:
 
 def plot_heatmap(path: Path, data: dict | None, grid: Grid | None, optimize: dict | None,
                  bins: tuple[int, int] | None = None) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, ax = plt.subplots(figsize=(7.2, 5.0), dpi=110)
     if data is not None:
@@ -177,10 +183,7 @@ def plot_heatmap(path: Path, data: dict | None, grid: Grid | None, optimize: dic
 
 
 def plot_convergence(path: Path, optimize: dict, sweep_best_m: float | None) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, ax = plt.subplots(figsize=(6.0, 3.4), dpi=110)
     for run in optimize["runs"]:
@@ -267,10 +270,7 @@ def render_design(fold_angle_deg: float, arm_length_m: float, width: int = 420, 
 
 
 def _draw_pattern(pattern, width: int, height: int) -> np.ndarray:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     pos = {k.name: k.position for k in pattern.key_points}
@@ -292,10 +292,7 @@ def _draw_pattern(pattern, width: int, height: int) -> np.ndarray:
 
 
 def plot_designs(path: Path, designs: list[Design]) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, axes = plt.subplots(1, len(designs), figsize=(3.3 * len(designs), 3.1), dpi=100)
     for ax, d in zip(np.atleast_1d(axes), designs):

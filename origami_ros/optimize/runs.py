@@ -17,15 +17,13 @@ sigma is the step as a fraction of each parameter's range (0.025 at the start, a
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .cmaes import SIGMA0, Candidate, CmaesLog, Generation, cmaes, load_checkpoint
+from .cmaes import SIGMA0, Candidate, CmaesLog, Generation, cmaes, load_checkpoint, write_atomically
 from .objective import BOUNDS, DEFAULT_PRESET, PARAMETER_NAMES, CatapultObjective
 from .parallel import worker_map
 
@@ -67,16 +65,9 @@ def log_dict(run: int, log: CmaesLog) -> dict:
 
 def write_json_atomically(path: Path, data: Any) -> None:
     """Write JSON through a temporary file and a rename: readers never see half a file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=1)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    # one json.dumps: json.dump with indent streams thousands of small writes (56 ms against 32 ms
+    # for a 467 kB log, rewritten every generation)
+    write_atomically(path, (json.dumps(data, indent=1) + "\n").encode())
 
 
 @dataclass(frozen=True)

@@ -50,10 +50,3 @@ PRESETS: dict[str, MaterialPreset] = {
         "damping 2e-6 N s/rad per m assumed",
     ),
 }
-
-
-def material_preset(name: str) -> MaterialPreset:
-    try:
-        return PRESETS[name]
-    except KeyError:
-        raise KeyError(f"unknown material preset '{name}'; known: {', '.join(sorted(PRESETS))}") from None

@@ -65,11 +65,6 @@ def point_cloud_msg(points: np.ndarray, time_s: float, frame_id: str = "world") 
     return msg
 
 
-def points_from_cloud(msg: PointCloud2) -> np.ndarray:
-    """(V, 3) float32 points back from a PointCloud2 written by ``point_cloud_msg``."""
-    return np.frombuffer(bytes(msg.data), dtype=np.float32).reshape(-1, 3)
-
-
 def diagnostic_status(name: str, level: int, message: str, values: dict | None = None,
                       hardware_id: str = "") -> DiagnosticStatus:
     status = DiagnosticStatus(level=level, name=name, message=message, hardware_id=hardware_id)

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from ..model.mjcf import BuiltModel
-from ..pattern.types import FOLD_CONTROL, CreasePattern
+from ..pattern.types import CreasePattern
 
 
 @dataclass(frozen=True)
@@ -327,11 +327,3 @@ class CreaseForces:
         for v in self._general:
             mujoco.mj_applyFT(self.model, self.data, forces[v], zero, self.data.xpos[self.body_ids[v]],
                               int(self.body_ids[v]), qfrc)
-
-
-def fold_fraction_at(track, time: float) -> float:
-    """The scheduled fold fraction (0..1) at ``time`` from a ProfileTrack (0 when unscheduled)."""
-    if FOLD_CONTROL not in track.tracks:
-        return 0.0
-    ts, vs = track.tracks[FOLD_CONTROL]
-    return float(np.interp(time, ts, vs))

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.settings import SimSettings
 from ..pattern.errors import PatternError, Problem
-from ..pattern.types import FOLD_CONTROL, CreasePattern, Effects, Keyframe
+from ..pattern.types import FOLD_CONTROL, CreasePattern, Keyframe
 from .runner import RunReport, run_episode
 from .simulation import Simulation
 
@@ -149,9 +149,8 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     bent slightly along the commanded branch (seed_commanded_branch) instead of exactly flat.
     """
     if in_air:
-        pattern = dataclasses.replace(pattern, effects=Effects(contacts=frozenset(), gravity=False,
-                                                               friction=pattern.effects.friction,
-                                                               bending=pattern.effects.bending))
+        pattern = dataclasses.replace(pattern, effects=dataclasses.replace(pattern.effects, contacts=frozenset(),
+                                                                           gravity=False))
     if not 0.0 < to <= 1.0:
         raise PatternError(Problem("--to", f"the fold fraction must lie in (0, 1], got {to}"))
     targeted = [i for i, ln in enumerate(pattern.lines) if ln.kind == "crease" and ln.target_angle is not None]
@@ -172,13 +171,13 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
         seed_side = sim.creases.angles() - sim.creases.start_angles
         seed_angle = float(np.max(np.abs(seed_side), initial=0.0))
     run = run_episode(sim, seconds, on_step=on_step)
-    lines = sim.crease_lines()
-    start = sim.creases.start_angles if sim.creases is not None else np.zeros(len(lines))
-    rest = sim.creases.rest if sim.creases is not None else start
+    creases = sim.creases
+    if creases is None:  # no crease hinges two panels: nothing to judge
+        start = commanded_all = np.zeros(0)
+    else:
+        start = creases.start_angles
+        commanded_all = np.where(np.isnan(creases.table.target), np.nan, creases.rest_angles(to))
     angles = sim.fold_angles()
-    commanded_all = np.array([rest[c] + to * (pattern.lines[li].target_angle - rest[c])
-                              if pattern.lines[li].target_angle is not None else np.nan
-                              for c, li in enumerate(lines)])
     judged = np.isfinite(commanded_all) & (np.abs(commanded_all - start) >= MIN_JUDGED_ANGLE)
     commanded = commanded_all[judged]
     reached_angles = angles[judged]

@@ -12,9 +12,8 @@ from ..model import names
 from ..model.mjcf import BuiltModel, build_model
 from ..model.settings import SimSettings
 from ..pattern.errors import PatternError, Problem
-from ..pattern.types import CreasePattern
-from ..pattern.types import FOLD_CONTROL
-from .creases import CreaseForces, crease_table, fold_fraction_at
+from ..pattern.types import FOLD_CONTROL, CreasePattern
+from .creases import CreaseForces, crease_table
 from .profile import ProfileTrack
 
 
@@ -147,7 +146,7 @@ class Simulation:
             if follow_profile:
                 self.apply_profile()
             if self.creases is not None:
-                self.creases.apply(fold_fraction_at(self.track, self.time))
+                self.creases.apply(float(self.track.targets_at(self.time, (FOLD_CONTROL,))[0]))
             mujoco.mj_step(self.model, self.data)
 
     def fold_angles(self) -> np.ndarray:
@@ -199,21 +198,6 @@ class Simulation:
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY,
                                  self.model.body(names.object_body(name)).id, vel, 0)
         return vel[3:]
-
-    def object_touches(self, name: str, other_geom: str) -> bool:
-        gid = self.model.geom(names.object_body(name)).id
-        oid = self.model.geom(other_geom).id
-        for c in self.data.contact[: self.data.ncon]:
-            if {int(c.geom1), int(c.geom2)} == {gid, oid} and c.dist < 1e-4:
-                return True
-        return False
-
-    def object_touches_sheet(self, name: str) -> bool:
-        gid = self.model.geom(names.object_body(name)).id
-        for c in self.data.contact[: self.data.ncon]:
-            if c.dist < 1e-4 and ((int(c.geom1) == gid and c.flex[1] >= 0) or (int(c.geom2) == gid and c.flex[0] >= 0)):
-                return True
-        return False
 
     def edge_strain(self) -> float:
         """Largest |l / l0 - 1| over all flex edges (dimensionless)."""

@@ -6,7 +6,8 @@ Each pattern is imported with load_any (a refusal is reported with its reason), 
 fold_pattern at the default preset, and judged as `origami fold` judges it. --large includes
 patterns over LARGE_KEY_POINTS key points (BoxPleatPyramid: about 15 minutes of wall time per fold
 on this machine; in the air only). --images writes a PNG of each pattern's last folded state in the
-air. --free-facets turns panel bending off, so the triangles of a panel hinge freely.
+air. --free-facets turns panel bending off, so the triangles of a panel hinge freely; --unseeded
+starts from the exactly flat sheet; --self-contact folds in the air with the sheet touching itself.
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 LARGE_KEY_POINTS = 1000
 
 
-def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None) -> str:
+def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, seeded: bool = True) -> str:
     last = {}
 
     def keep(sim):
         last["sim"] = sim
 
     start = time.perf_counter()
-    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep)
+    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, seeded=seeded)
     wall = time.perf_counter() - start
     wrong = report.wrong_side
     if image is not None and "sim" in last:
@@ -46,7 +47,8 @@ def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | Non
         recorder.save(image)
         recorder.close()
     verdict = "reached" if report.reached else ("diverged" if not report.run.stable else "short")
-    return (f"{verdict}: {100 * report.fraction:.1f} % of the way, {wrong} on the wrong side, strain "
+    return (f"{verdict}: {100 * report.fraction:.1f} % of the way, {wrong} of {len(report.angles_commanded)} on "
+            f"the wrong side, strain "
             f"{100 * report.run.max_edge_strain:.2f} %, {report.run.steps / wall:,.0f} steps/s, {wall:.0f} s wall")
 
 
@@ -57,6 +59,9 @@ def main() -> None:
     parser.add_argument("--large", action="store_true", help="include patterns of over 1000 key points")
     parser.add_argument("--images", default=None, help="folder for PNGs of the folded forms")
     parser.add_argument("--only", default=None, help="only patterns whose file name contains this")
+    parser.add_argument("--unseeded", action="store_true", help="start exactly flat (fold_pattern seeded=False)")
+    parser.add_argument("--self-contact", action="store_true",
+                        help="in the air, let the sheet touch itself (the sheet-sheet contact pair)")
     parser.add_argument("--free-facets", action="store_true",
                         help="turn panel bending off, so the triangles of a panel hinge freely")
     args = parser.parse_args()
@@ -74,16 +79,20 @@ def main() -> None:
             continue
         if args.free_facets:
             pattern = dataclasses.replace(pattern, effects=dataclasses.replace(pattern.effects, bending=False))
+        if args.self_contact:
+            pattern = dataclasses.replace(pattern, effects=dataclasses.replace(
+                pattern.effects, contacts=frozenset({"sheet-sheet"}), gravity=False))
         size = f"{len(pattern.key_points)} / {len(pattern.lines)}"
         if len(pattern.key_points) > LARGE_KEY_POINTS and not args.large:
             table.append(f"| {name} | {size} | skipped (--large) | skipped (--large) |")
             print(table[-1], flush=True)
             continue
         image = images / f"corpus_{path.stem}.png" if images else None
-        air = fold_row(pattern, args.to, args.seconds, True, image)
+        # in the air; --self-contact does it by hand, since fold_pattern(in_air=True) turns contact off
+        air = fold_row(pattern, args.to, args.seconds, not args.self_contact, image, not args.unseeded)
         # the ground run of a large pattern would double a long wait for a column nobody needs
-        ground = fold_row(pattern, args.to, args.seconds, False, None) \
-            if len(pattern.key_points) <= LARGE_KEY_POINTS else "not run"
+        ground = fold_row(pattern, args.to, args.seconds, False, None, not args.unseeded) \
+            if len(pattern.key_points) <= LARGE_KEY_POINTS and not args.self_contact else "not run"
         table.append(f"| {name} | {size} | {air} | {ground} |")
         print(table[-1], flush=True)
     print("\n".join(table))

@@ -7,14 +7,19 @@ fold_pattern at the default preset, and judged as `origami fold` judges it. --la
 patterns over LARGE_KEY_POINTS key points (BoxPleatPyramid: about 15 minutes of wall time per fold
 on this machine; in the air only). --images writes a PNG of each pattern's last folded state in the
 air. --free-facets turns panel bending off, so the triangles of a panel hinge freely; --unseeded
-starts from the exactly flat sheet; --self-contact folds in the air with the sheet touching itself.
+starts from the exactly flat sheet; --self-contact folds in the air with the sheet touching itself;
+--all-at-once folds every crease at once where the default folds crossing crease lines in stages;
+--centre N folds only BoxPleatPyramid's central 2N x 2N squares (test/fold_checks.py cuts them out).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -29,14 +34,15 @@ CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 LARGE_KEY_POINTS = 1000
 
 
-def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, seeded: bool = True) -> str:
+def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, seeded: bool = True,
+             staged: bool = True) -> str:
     last = {}
 
     def keep(sim):
         last["sim"] = sim
 
     start = time.perf_counter()
-    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, seeded=seeded)
+    report = fold_pattern(pattern, to, seconds, in_air=in_air, on_step=keep, seeded=seeded, staged=staged)
     wall = time.perf_counter() - start
     wrong = report.wrong_side
     if image is not None and "sim" in last:
@@ -47,7 +53,8 @@ def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | Non
         recorder.save(image)
         recorder.close()
     verdict = "reached" if report.reached else ("diverged" if not report.run.stable else "short")
-    return (f"{verdict}: {100 * report.fraction:.1f} % of the way, {wrong} of {len(report.angles_commanded)} on "
+    stages = f" in {report.stages} stages" if report.stages > 1 else ""
+    return (f"{verdict}{stages}: {100 * report.fraction:.1f} % of the way, {wrong} of {len(report.angles_commanded)} on "
             f"the wrong side, strain "
             f"{100 * report.run.max_edge_strain:.2f} %, {report.run.steps / wall:,.0f} steps/s, {wall:.0f} s wall")
 
@@ -62,13 +69,26 @@ def main() -> None:
     parser.add_argument("--unseeded", action="store_true", help="start exactly flat (fold_pattern seeded=False)")
     parser.add_argument("--self-contact", action="store_true",
                         help="in the air, let the sheet touch itself (the sheet-sheet contact pair)")
+    parser.add_argument("--all-at-once", action="store_true",
+                        help="fold every crease at once, no stages (fold_pattern staged=False)")
+    parser.add_argument("--centre", type=int, default=None,
+                        help="fold only BoxPleatPyramid's central 2N x 2N squares (N = this)")
     parser.add_argument("--free-facets", action="store_true",
                         help="turn panel bending off, so the triangles of a panel hinge freely")
     args = parser.parse_args()
     images = Path(args.images) if args.images else None
     table = ["| pattern | key points / lines | in the air | on the ground |", "| --- | --- | --- | --- |"]
-    for path in sorted(p for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold")):
-        name = str(path.relative_to(CORPUS))
+    paths = sorted(p for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold"))
+    if args.centre is not None:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
+        from fold_checks import box_pleat_centre
+
+        source = CORPUS / "origamisimulator" / "BoxPleatPyramid.fold"
+        folder = Path(tempfile.mkdtemp())
+        paths = [folder / f"BoxPleatPyramid_centre_{2 * args.centre}x{2 * args.centre}.fold"]
+        paths[0].write_text(json.dumps(box_pleat_centre(json.loads(source.read_text()), args.centre)))
+    for path in paths:
+        name = str(path.relative_to(CORPUS)) if path.is_relative_to(CORPUS) else path.name
         if args.only and args.only not in name:
             continue
         try:
@@ -89,9 +109,10 @@ def main() -> None:
             continue
         image = images / f"corpus_{path.stem}.png" if images else None
         # in the air; --self-contact does it by hand, since fold_pattern(in_air=True) turns contact off
-        air = fold_row(pattern, args.to, args.seconds, not args.self_contact, image, not args.unseeded)
+        air = fold_row(pattern, args.to, args.seconds, not args.self_contact, image, not args.unseeded,
+                       not args.all_at_once)
         # the ground run of a large pattern would double a long wait for a column nobody needs
-        ground = fold_row(pattern, args.to, args.seconds, False, None, not args.unseeded) \
+        ground = fold_row(pattern, args.to, args.seconds, False, None, not args.unseeded, not args.all_at_once) \
             if len(pattern.key_points) <= LARGE_KEY_POINTS and not args.self_contact else "not run"
         table.append(f"| {name} | {size} | {air} | {ground} |")
         print(table[-1], flush=True)

@@ -128,7 +128,7 @@ def cmd_fold(args: argparse.Namespace) -> int:
                 recorder = Recorder(sim, fps=20)
             recorder.on_step(sim)
     report = fold_pattern(pattern, args.to, args.seconds, settings=_preset(args.preset)[0], on_step=sim_hook,
-                          in_air=args.in_air)
+                          in_air=args.in_air, staged=not args.all_at_once)
     print(report.summary())
     if recorder is not None:
         recorder.save(args.render)
@@ -178,6 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--render", help="write an animation (.gif)")
     p.add_argument("--in-air", action="store_true",
                    help="fold without gravity and contact, as Origami Simulator does (default: on the ground)")
+    p.add_argument("--all-at-once", action="store_true",
+                   help="fold every crease at once, as Origami Simulator's slider does (default: where straight "
+                        "crease lines cross, fold the line that must lie flat first, then the one crossing it)")
     _common_flags(p, effects=False)
     p.set_defaults(func=cmd_fold)
 

@@ -3,20 +3,23 @@
 The command is 90 % of each crease's target; getting 90 % of the way there means reaching at
 least 81 % of the target, without NaN, MuJoCo warnings, torn panels or a crease on the wrong side.
 The sheets fold in the air (no gravity, no contact), as in Origami Simulator, whose library most of
-them come from; on the ground several stop short (docs/corpus.md). The pattern that does not yet
-fold is listed in NOT_YET_FOLDING with what happens; it is measured by bench/corpus_fold.py rather
-than here, since one fold of it costs about 15 minutes.
+them come from; on the ground several stop short (docs/corpus.md). BoxPleatPyramid, whose crease
+lines cross at right angles, folds in stages (mesh.fold_order); one fold of it costs about 15
+minutes, so bench/corpus_fold.py measures it, and here its centre folds and its order is checked.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dense_modes import largest_rate
+from fold_checks import box_pleat_centre, check_crossing_order
+from origami_ros.mesh.fold_order import fold_order
 from origami_ros.pattern.formats import load_any
 from origami_ros.pattern.types import FOLD_CONTROL, Keyframe
 from origami_ros.sim import Simulation
@@ -27,11 +30,12 @@ CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus"
 FOLDING = ["origamisimulator/simpleVertex.svg", "origamisimulator/squareBase.svg", "origamisimulator/birdBase.svg",
            "origamisimulator/miura-ori.svg", "origamisimulator/waterbomb.svg", "origamisimulator/hypar.svg",
            "fold/diagonal-cp.fold"]
-NOT_YET_FOLDING = {
-    "origamisimulator/BoxPleatPyramid.fold": "stable and warning-free (test_large_pattern.py) but frustrated: its "
-                                             "grid vertices fold about one line at a time, so folding every crease "
-                                             "at once gets 57 % of the way in 3 s, with 312 creases pushed to the "
-                                             "wrong side (bench/corpus_fold.py --large, about 15 min)",
+BOX_PLEAT = "origamisimulator/BoxPleatPyramid.fold"
+# Folded by bench/corpus_fold.py --large (about 15 minutes a fold), not here; its centre is folded
+# below, and its fold order checked at full size
+FOLDED_BY_THE_BENCH = {
+    "origamisimulator/BoxPleatPyramid.fold": "folds in 16 stages to about 96 % of the way in 3 s (docs/corpus.md); "
+                                             "all at once it got 57 %",
 }
 
 
@@ -74,18 +78,54 @@ def test_every_corpus_pattern_is_accounted_for():
         pytest.skip(f"corpus not found at {CORPUS}")
     on_disk = {str(p.relative_to(CORPUS)) for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold")}
     refused_at_import = {"fold/simple.fold", "fold/squaretwist.fold"}  # folded forms: test_corpus_import.py
-    assert on_disk == set(FOLDING) | set(NOT_YET_FOLDING) | refused_at_import
+    assert on_disk == set(FOLDING) | set(FOLDED_BY_THE_BENCH) | refused_at_import
 
 
-@pytest.mark.parametrize("name", FOLDING + ["origamisimulator/BoxPleatPyramid.fold"])
-def test_the_seed_starts_every_crease_its_own_way_except_on_the_box_pleat(name):
+@pytest.mark.parametrize("name", FOLDING + [BOX_PLEAT])
+def test_the_seed_of_every_crease_at_once_starts_each_its_own_way_except_on_the_box_pleat(name):
     sim = _scheduled(name)
     seed_commanded_branch(sim, SEED_FRACTION)
     creases = sim.creases
     judged = np.abs(creases.table.target) >= MIN_JUDGED_ANGLE  # NaN compares False
     started = np.sign(creases.angles()[judged]) != np.sign(creases.table.target[judged])
-    if name in NOT_YET_FOLDING:
-        # grid vertices that fold both their lines: no flat-panel start suits every crease
+    if name == BOX_PLEAT:
+        # crossings that fold both their lines: no flat-panel start of every crease at once suits them all
         assert started.sum() > 0.1 * judged.sum()
     else:
         assert started.sum() == 0
+
+
+
+def _box_pleat_centre(tmp_path, squares: int):
+    """The central (2 squares) x (2 squares) of BoxPleatPyramid's grid as a pattern of its own."""
+    path = CORPUS / BOX_PLEAT
+    if not path.exists():
+        pytest.skip(f"corpus not found at {CORPUS}")
+    out = tmp_path / f"box_pleat_centre_{squares}.fold"
+    out.write_text(json.dumps(box_pleat_centre(json.loads(path.read_text()), squares)))
+    return load_any(out)
+
+
+def test_the_box_pleat_folds_in_sixteen_stages_that_flat_panels_allow():
+    path = CORPUS / BOX_PLEAT
+    if not path.exists():
+        pytest.skip(f"corpus not found at {CORPUS}")
+    pattern = load_any(path)
+    stages = fold_order(pattern, 0.9)
+    # its 32 + 32 crease lines cross at 1024 key points, each crossing ordered; the order nests
+    # from the lines of one ring to the next, four lines at a time
+    assert stages.count == 16 and not stages.blocked
+    assert np.bincount(stages.stage[stages.stage >= 0]).tolist() == [204] * 16
+    assert check_crossing_order(pattern, stages, np.linspace(0.0, 0.9, 65)) == 1024
+
+
+def test_the_box_pleat_centre_folds_in_stages_and_not_all_at_once(tmp_path):
+    pattern = _box_pleat_centre(tmp_path, 6)
+    staged = fold_pattern(pattern, to=0.9, seconds=3.0, in_air=True)
+    assert staged.stages == 4
+    assert staged.run.stable and staged.run.warnings == {}
+    assert staged.fraction >= REACHED_FRACTION and staged.wrong_side == 0, staged.reason
+    assert staged.run.max_edge_strain < 0.05
+    at_once = fold_pattern(pattern, to=0.9, seconds=3.0, in_air=True, staged=False)
+    # every crease at once, the sheet fights itself: short, with creases pushed the wrong way
+    assert at_once.fraction < 0.8 and at_once.wrong_side > 0

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..mesh.fold_order import FoldStages
 from ..model.mjcf import BuiltModel
 from ..pattern.types import CreasePattern
 
@@ -163,6 +164,8 @@ class CreaseForces:
         self.rest = np.where(np.isnan(self.table.rest), self.start_angles, self.table.rest)
         self.weights = self.table.stiffness * self.table.length
         self.dampers = self.table.damping * self.table.length
+        # a staged fold (fold_order) runs the fold control through its lines one stage after another
+        self.stages: FoldStages | None = None
         self._velocity = np.zeros((len(self.body_ids), 3))
 
     def positions(self) -> np.ndarray:
@@ -289,9 +292,11 @@ class CreaseForces:
         return adr
 
     def rest_angles(self, fold_fraction: float) -> np.ndarray:
-        """(C,) rest angles with the fold schedule applied: rest + f (target - rest) where targeted."""
+        """(C,) rest angles with the fold schedule applied: rest + f (target - rest) where targeted,
+        f the fold control, or with ``stages`` set each crease's own fraction of its stage."""
         target = self.table.target
-        return np.where(np.isnan(target), self.rest, self.rest + fold_fraction * (target - self.rest))
+        f = fold_fraction if self.stages is None else self.stages.fractions(fold_fraction)[self.table.line]
+        return np.where(np.isnan(target), self.rest, self.rest + f * (target - self.rest))
 
     def vertex_velocities(self) -> np.ndarray:
         """(V, 3) vertex velocities, m/s."""

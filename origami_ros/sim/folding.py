@@ -1,9 +1,14 @@
-"""Fold a pattern dynamically toward its creases' target angles, as Origami Simulator's slider does.
+"""Fold a pattern dynamically toward its creases' target angles, as Origami Simulator's slider does
+(in stages where flat panels need them).
 
 The fold schedule ramps every targeted crease's rest angle from its start to ``to`` x target over
-the first RAMP_FRACTION of the run, then holds; the crease springs pull the sheet along, with
-gravity, the ground and the scene's objects acting as usual. The sheet starts bent a little along
-the commanded branch (seed_commanded_branch), since a flat sheet could leave in any direction.
+the first RAMP_FRACTION of the run (STAGED_RAMP_FRACTION when staged), then holds; the crease
+springs pull the sheet along, with gravity, the ground and the scene's objects acting as usual.
+The sheet starts bent a little along the commanded branch (seed_commanded_branch), since a flat
+sheet could leave in any direction.
+Where straight crease lines cross (box pleats), flat panels cannot fold both at once: the ramp
+then runs in stages (mesh.fold_order), each line that must lie flat before another can move
+folding to its whole target first.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..mesh.fold_order import fold_order
 from ..model.settings import SimSettings
 from ..pattern.errors import PatternError, Problem
 from ..pattern.types import FOLD_CONTROL, CreasePattern, Keyframe
@@ -22,6 +28,10 @@ from .runner import RunReport, run_episode
 from .simulation import Simulation
 
 RAMP_FRACTION = 0.6
+# A staged fold (fold_order) ramps over this share of the run instead: its stages run one after the
+# other, each arriving flat before the next starts (BoxPleatPyramid's 16 stages: peak edge strain
+# 5.3 % at 0.6, 4.4 % at 0.9, with about the same angles reached; docs/corpus.md)
+STAGED_RAMP_FRACTION = 0.9
 # Creases whose commanded angle is below this (rad) are not judged: a ratio of two tiny angles says nothing.
 MIN_JUDGED_ANGLE = math.radians(2.0)
 # A fold counts as reached when the creases get, on average, this close to the commanded angles.
@@ -47,7 +57,9 @@ class FoldReport:
     change (rad) the start seed gave any crease (0: no seed). seed_wrong_side: judged creases the
     seed started on the wrong side of flat. The seed is the least-squares best small motion that
     keeps panels flat, so creases it cannot start their own way are a sign (not a proof) that the
-    commanded fold cannot begin with every crease at once."""
+    commanded fold cannot begin with every crease at once. stages: how many stages the fold ran in
+    (0 or 1: every crease at once); flat_first: judged creases commanded to their whole target
+    (flat) because a later stage needs them there; their commanded angle is that target."""
 
     to: float
     angles_reached: np.ndarray
@@ -57,6 +69,8 @@ class FoldReport:
     run: RunReport
     seed_angle: float = 0.0
     seed_wrong_side: int = 0
+    stages: int = 0
+    flat_first: int = 0
 
     @property
     def reason(self) -> str:
@@ -68,7 +82,8 @@ class FoldReport:
                     f"angles (needed {100 * REACHED_FRACTION:.0f} %)"
                     + (f"; {wrong} of {len(self.angles_commanded)} folded the wrong way" if wrong else "")
                     + (f"; the best small start that keeps panels flat turns {self.seed_wrong_side} of them the "
-                       f"wrong way, so its creases cannot all fold at once (fold in stages, or let panels bend)"
+                       f"wrong way, so its creases cannot all fold at once"
+                       + (" (fold in stages, or let panels bend)" if self.stages < 2 else "")
                        if self.seed_wrong_side else ""))
         return "target reached"
 
@@ -85,6 +100,9 @@ class FoldReport:
                  f"creases judged     {len(self.angles_commanded)}",
                  f"start seed         largest crease {math.degrees(self.seed_angle):.3f} deg from the start pose, "
                  f"{self.seed_wrong_side} creases on the wrong side",
+                 f"fold order         " + (f"{self.stages} stages; {self.flat_first} creases fold flat (their whole "
+                                          f"target) before the straight lines that cross them can fold"
+                                          if self.stages > 1 else "every crease at once"),
                  f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles",
                  f"wrong side         {self.wrong_side} creases ended folded the other way"]
         if len(reached_deg):
@@ -107,7 +125,8 @@ def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = 
     sim.reset()
     creases = sim.creases
     # toward the targets from where the sheet starts (not from a rest angle the pattern may set)
-    wanted = fraction * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
+    share = fraction if creases.stages is None else creases.stages.fractions(fraction)[creases.table.line]
+    wanted = share * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
     offsets = creases.branch_seed(wanted)
     addresses = creases.z_qpos_addresses()
     moved = addresses >= 0
@@ -141,12 +160,14 @@ def has_own_creases(pattern: CreasePattern) -> bool:
 
 def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settings: SimSettings | None = None,
                  on_step: Callable[[Simulation], None] | None = None, in_air: bool = False,
-                 seeded: bool = True) -> FoldReport:
+                 seeded: bool = True, staged: bool = True) -> FoldReport:
     """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time.
 
     in_air: fold without gravity and contact, as Origami Simulator does; otherwise the sheet folds
     on the ground under gravity with the scene's objects, as its effects declare. seeded: start
     bent slightly along the commanded branch (seed_commanded_branch) instead of exactly flat.
+    staged: fold crossing straight crease lines one after the other (fold_order) where flat panels
+    need it; otherwise every crease folds at once, as Origami Simulator's slider does.
     """
     if in_air:
         pattern = dataclasses.replace(pattern, effects=dataclasses.replace(pattern.effects, contacts=frozenset(),
@@ -157,14 +178,21 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     if not targeted:
         raise PatternError(Problem(f"pattern '{pattern.name}'", "no crease has a target angle, so there is "
                                                                "nothing to fold to"))
-    seed = min(SEED_FRACTION, to) if seeded else 0.0
-    schedule = (Keyframe(0.0, {FOLD_CONTROL: seed}), Keyframe(RAMP_FRACTION * seconds, {FOLD_CONTROL: to}))
+    stages = fold_order(pattern, to) if staged else None
+    if stages is not None and not stages.staged:
+        stages = None
+    # the seed starts the first stage SEED_FRACTION of its way
+    seed = (min(SEED_FRACTION, to) if stages is None else to * SEED_FRACTION / stages.count) if seeded else 0.0
+    ramp = RAMP_FRACTION if stages is None else STAGED_RAMP_FRACTION
+    schedule = (Keyframe(0.0, {FOLD_CONTROL: seed}), Keyframe(ramp * seconds, {FOLD_CONTROL: to}))
     sim = Simulation.from_pattern(dataclasses.replace(pattern, profile=schedule), settings)
     if not has_own_creases(pattern) and sim.creases is not None:
         # each crease becomes a spring as stiff as explicit stepping allows for its own panels,
         # so small and large panels fold alike and gravity barely bends them
         sim.creases.weights, sim.creases.dampers = sim.creases.stability_limited_drive(DRIVE_OMEGA_DT,
                                                                                        DRIVE_DAMPING_RATIO)
+    if sim.creases is not None:
+        sim.creases.stages = stages
     seed_angle, seed_side = 0.0, None
     if seed > 0 and sim.creases is not None:
         seed_commanded_branch(sim, seed)
@@ -189,6 +217,12 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     else:
         fraction = 1.0
     reached = run.stable and fraction >= REACHED_FRACTION
-    seed_wrong_side = 0 if seed_side is None else \
-        int(np.sum(np.sign(seed_side[judged]) != np.sign(commanded - start[judged])))
-    return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle, seed_wrong_side)
+    seed_wrong_side = 0
+    if seed_side is not None:
+        # creases of later stages are meant to stay flat in the seed: only those it moves count
+        moved = judged & (np.abs(creases.rest_angles(seed) - creases.rest) > 0)
+        seed_wrong_side = int(np.sum(np.sign(seed_side[moved]) != np.sign((commanded_all - start)[moved])))
+    flat_first = 0 if stages is None or creases is None else \
+        int(np.sum(stages.flat_first[creases.table.line][judged]))
+    return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle, seed_wrong_side,
+                      0 if stages is None else stages.count, flat_first)

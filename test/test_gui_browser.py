@@ -300,6 +300,16 @@ def test_example_round_trips_unchanged(editor, tmp_path):
     assert session.doc["name"] == load_pattern(patterns_dir() / "catapult.yaml").name
     assert "No problems" in problems_text(page)
     shot(page, "example_catapult")
+    # zoomed away with the wheel, the Fit view button brings the pattern back as opening framed it
+    framed = page.evaluate("[window.editor.scale, window.editor.ox, window.editor.oy]")
+    box = page.locator("#canvas").bounding_box()
+    page.mouse.move(box["x"] + 0.2 * box["width"], box["y"] + 0.2 * box["height"])
+    for _ in range(5):
+        page.mouse.wheel(0, -120)
+    page.wait_for_function(f"window.editor.scale > {framed[0]} * 1.5", timeout=WAIT_MS)
+    page.click("#btn-fit")
+    page.wait_for_function(f"Math.abs(window.editor.scale - {framed[0]}) < 1e-6 * {framed[0]}", timeout=WAIT_MS)
+    assert page.evaluate("[window.editor.scale, window.editor.ox, window.editor.oy]") == pytest.approx(framed)
     saved = tmp_path / "catapult.yaml"
     page.fill("#file-path", str(saved))
     page.click("#btn-save")

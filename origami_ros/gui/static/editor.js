@@ -649,6 +649,7 @@ function bindFiles() {
   $("btn-new").onclick = () => { ed.selection = null; clearPreview(); command("new", {}, () => fitView()); };
   $("btn-undo").onclick = () => command("undo");
   $("btn-redo").onclick = () => command("redo");
+  $("btn-fit").onclick = () => fitView();
   $("pattern-name").addEventListener("keydown", (e) => { if (e.key === "Enter") e.target.blur(); });
   $("pattern-name").addEventListener("change", (e) => command("set_name", { name: e.target.value.trim() }));
   $("btn-open").onclick = () => openPath($("file-path").value.trim());

@@ -178,6 +178,24 @@ def test_run_profile_turns_both_motors_outward_in_0_63_s(rig):
     assert client.call("reset").success
 
 
+def test_commands_during_a_profile_are_refused(rig):
+    emulator, node, client = rig
+    assert client.at([0.0, 0.0])
+    result = {}
+    caller = threading.Thread(target=lambda: result.update(response=client.call("run_profile")))
+    caller.start()
+    wait_for(lambda: emulator.motor(2).goal_ticks == RIGHT.to_ticks(THROW_RAD), 5.0, what="the profile's goals")
+    near = THROW_RAD - 0.3  # inside the limits and max_step_rad: refused only because the profile runs
+    client.send([near, near])
+    wait_for(lambda: "a profile is running" in node.output(), 5.0, what="the refusal in the node's log")
+    caller.join(15.0)
+    assert result["response"].success, result["response"].message
+    time.sleep(0.2)
+    assert client.at([THROW_RAD, THROW_RAD])
+    assert emulator.motor(2).goal_ticks == RIGHT.to_ticks(THROW_RAD)  # the command never reached the motors
+    assert client.call("reset").success
+
+
 def test_set_torque(rig):
     emulator, node, client = rig
     response = client.call("set_torque", SetBool.Request(data=False))

@@ -164,6 +164,13 @@ class MotorController:
             self._pending_goals = np.array(targets_rad, dtype=float)
             self.last_goal_rad = self._pending_goals.copy()
 
+    def goals_written(self, targets_rad: np.ndarray) -> None:
+        """Record goals (N,) rad that a ``call`` wrote to the motors itself: they replace any goals
+        left for the next cycle, which would otherwise overwrite them."""
+        with self._lock:
+            self._pending_goals = None
+            self.last_goal_rad = np.array(targets_rad, dtype=float)
+
     def latest(self) -> JointReading | None:
         with self._lock:
             return self._latest

@@ -5,9 +5,10 @@ Topics and services (relative names, so a namespace moves the whole set; radians
   units of the sim node, after each motor's direction and zero offset;
 - subscribes ``commands`` (std_msgs/Float64MultiArray): target angles in ``joint_states`` order.
   A command with the wrong length, a non-finite value, a value outside ``position_limits_rad``,
-  or a change larger than ``max_step_rad`` from the last accepted goal is refused as a whole, with a
-  logged reason: never clamped, never split, never partly applied (a refused jump is the sender's
-  bug to see, and the motors' Profile Velocity already bounds the speed of any accepted step);
+  a change larger than ``max_step_rad`` from the last accepted goal, or one sent while a profile
+  (run_profile, reset) runs is refused as a whole, with a logged reason: never clamped, never
+  split, never partly applied (a refused jump is the sender's bug to see, and the motors' Profile
+  Velocity already bounds the speed of any accepted step);
 - services ``run_profile`` (Trigger: both motors turn ``profile_angle_rad`` outward together at
   ``profile_velocity_rad_s``; replies when they are there, or with what failed), ``reset``
   (Trigger: back to 0 rad), ``set_torque`` (SetBool), ``reboot`` (Trigger: reboot the motors
@@ -200,7 +201,9 @@ class DynamixelNode(Node):
         except ValueError as exc:
             self._refuse(str(exc))
             return
-        reason = self._why_not_movable() or check_targets(targets, self.config, self.controller.last_goal_rad)
+        # a profile owns the motors until it has arrived, as in the simulation node
+        reason = ("a profile is running (run_profile or reset)" if self._motion_lock.locked() else None) \
+            or self._why_not_movable() or check_targets(targets, self.config, self.controller.last_goal_rad)
         if reason:
             self._refuse(reason)
             return
@@ -240,7 +243,7 @@ class DynamixelNode(Node):
                 for m in self.config.motors:
                     bus.set_profile(m.motor_id, velocity, acceleration)
                 bus.sync_write_goals({m.motor_id: m.to_ticks(target_rad) for m in self.config.motors})
-                controller.last_goal_rad = targets.copy()
+                controller.goals_written(targets)
                 return time.monotonic()
 
             started = controller.call(start)

@@ -9,14 +9,14 @@ on this machine; in the air only). --images writes a PNG of each pattern's last 
 air. --free-facets turns panel bending off, so the triangles of a panel hinge freely; --unseeded
 starts from the exactly flat sheet; --self-contact folds in the air with the sheet touching itself;
 --all-at-once folds every crease at once where the default folds crossing crease lines in stages;
---centre N folds only BoxPleatPyramid's central 2N x 2N squares (test/fold_checks.py cuts them out).
+--centre N folds only BoxPleatPyramid's central 2N x 2N squares (test/fold_checks.py cuts them out);
+--staged-ramp sets the share of the run a staged fold ramps over.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import sys
 import tempfile
@@ -28,6 +28,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from origami_ros.pattern.errors import PatternError  # noqa: E402
 from origami_ros.pattern.formats import load_any  # noqa: E402
+from origami_ros.sim import folding  # noqa: E402
 from origami_ros.sim.folding import fold_pattern  # noqa: E402
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
@@ -56,7 +57,9 @@ def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | Non
     stages = f" in {report.stages} stages" if report.stages > 1 else ""
     return (f"{verdict}{stages}: {100 * report.fraction:.1f} % of the way, {wrong} of {len(report.angles_commanded)} on "
             f"the wrong side, strain "
-            f"{100 * report.run.max_edge_strain:.2f} %, {report.run.steps / wall:,.0f} steps/s, {wall:.0f} s wall")
+            f"{100 * report.run.max_edge_strain:.2f} %, "
+            + (f"MuJoCo warnings {report.run.warnings}, " if report.run.warnings else "no warnings, ")
+            + f"{report.run.steps / wall:,.0f} steps/s, {wall:.0f} s wall")
 
 
 def main() -> None:
@@ -71,6 +74,8 @@ def main() -> None:
                         help="in the air, let the sheet touch itself (the sheet-sheet contact pair)")
     parser.add_argument("--all-at-once", action="store_true",
                         help="fold every crease at once, no stages (fold_pattern staged=False)")
+    parser.add_argument("--staged-ramp", type=float, default=None,
+                        help="share of the run a staged fold ramps over (default folding.STAGED_RAMP_FRACTION)")
     parser.add_argument("--centre", type=int, default=None,
                         help="fold only BoxPleatPyramid's central 2N x 2N squares (N = this)")
     parser.add_argument("--free-facets", action="store_true",
@@ -78,15 +83,16 @@ def main() -> None:
     args = parser.parse_args()
     images = Path(args.images) if args.images else None
     table = ["| pattern | key points / lines | in the air | on the ground |", "| --- | --- | --- | --- |"]
+    if args.staged_ramp is not None:
+        folding.STAGED_RAMP_FRACTION = args.staged_ramp
     paths = sorted(p for p in CORPUS.rglob("*") if p.suffix in (".svg", ".fold"))
+    scratch = tempfile.TemporaryDirectory()
     if args.centre is not None:
-        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))
-        from fold_checks import box_pleat_centre
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "test"))  # the test's own cutter
+        from fold_checks import write_box_pleat_centre
 
-        source = CORPUS / "origamisimulator" / "BoxPleatPyramid.fold"
-        folder = Path(tempfile.mkdtemp())
-        paths = [folder / f"BoxPleatPyramid_centre_{2 * args.centre}x{2 * args.centre}.fold"]
-        paths[0].write_text(json.dumps(box_pleat_centre(json.loads(source.read_text()), args.centre)))
+        paths = [write_box_pleat_centre(CORPUS / "origamisimulator" / "BoxPleatPyramid.fold", args.centre,
+                                        scratch.name)]
     for path in paths:
         name = str(path.relative_to(CORPUS)) if path.is_relative_to(CORPUS) else path.name
         if args.only and args.only not in name:
@@ -116,6 +122,7 @@ def main() -> None:
             if len(pattern.key_points) <= LARGE_KEY_POINTS and not args.self_contact else "not run"
         table.append(f"| {name} | {size} | {air} | {ground} |")
         print(table[-1], flush=True)
+    scratch.cleanup()
     print("\n".join(table))
 
 

@@ -173,7 +173,9 @@ def main(argv: list[str] | None = None) -> int:
 
     p = sub.add_parser("fold", help="fold a pattern toward its creases' target angles")
     p.add_argument("pattern")
-    p.add_argument("--to", type=float, default=1.0, help="fraction of the target angles to fold to (0..1]")
+    p.add_argument("--to", type=float, default=1.0,
+                   help="fraction of the target angles to fold to (0..1]; in a staged fold, lines that must "
+                        "lie flat before crossing lines fold go to their whole target")
     p.add_argument("--seconds", type=float, default=3.0, help="simulated seconds")
     p.add_argument("--render", help="write an animation (.gif)")
     p.add_argument("--in-air", action="store_true",

@@ -2,23 +2,28 @@
 
 from __future__ import annotations
 
-import math
+import json
+from pathlib import Path
 
 import numpy as np
 
+from origami_ros.mesh.fold_order import FOLDED_RAD
 
-def check_crossing_order(pattern, stages, controls=np.linspace(0.0, 0.9, 37)) -> int:
-    """Assert, from the geometry alone, that at every key point where two straight crease lines
-    cross and both fold, the line whose creases share a sign lies flat before the other moves
-    (or the crossing is reported blocked). Returns how many crossings were checked."""
+
+def check_crossing_order(pattern, stages, steps: int = 37) -> tuple[int, int]:
+    """Assert, from the pattern's grid geometry, that at every key point where a horizontal and a
+    vertical crease line cross and both fold, the line whose creases share a sign lies flat before
+    the other moves, over ``steps`` fold controls from 0 to stages.to, or that the crossing is
+    reported blocked (always so when both lines keep their sign or both change it). Returns
+    (crossings checked, crossings found blocked)."""
     index = {n: i for i, n in enumerate(pattern.key_point_names)}
     flat = np.array([kp.flat for kp in pattern.key_points])
     incident = [[] for _ in pattern.key_points]
     for i, ln in enumerate(pattern.lines):
         incident[index[ln.start]].append(i)
         incident[index[ln.end]].append(i)
-    shares = np.array([stages.fractions(c) for c in controls])
-    checked = 0
+    shares = np.array([stages.fractions(c) for c in np.linspace(0.0, stages.to, steps)])
+    checked = blocked = 0
     for v, lines in enumerate(incident):
         if len(lines) != 4 or any(pattern.lines[i].kind != "crease" for i in lines):
             continue
@@ -29,20 +34,20 @@ def check_crossing_order(pattern, stages, controls=np.linspace(0.0, 0.9, 37)) ->
             return abs(d[0]) > abs(d[1])
         pairs = [[i for i in lines if horizontal(i)], [i for i in lines if not horizontal(i)]]
         targets = [[pattern.lines[i].target_angle or 0.0 for i in p] for p in pairs]
-        if len(pairs[0]) != 2 or min(abs(t) for ts in targets for t in ts) < math.radians(2):
+        if len(pairs[0]) != 2 or min(abs(t) for ts in targets for t in ts) < FOLDED_RAD:
             continue  # not two lines, or one of them stays flat
         same = [np.sign(ts[0]) == np.sign(ts[1]) for ts in targets]
         name = pattern.key_point_names[v]
-        if same[0] == same[1]:
-            assert name in stages.blocked
-            continue
         if name in stages.blocked:
-            continue  # part of an order that goes round in a circle
+            blocked += 1
+            continue  # no order: of the same sign, or in an order that goes round in a circle
+        assert same[0] != same[1], f"{name}: both lines keep (or both change) their sign, yet it is not blocked"
         first, then = (pairs[0], pairs[1]) if same[0] else (pairs[1], pairs[0])
         moving = shares[:, then].max(axis=1) > 0
+        assert moving.any(), f"{name}: the later line never moves"
         assert np.allclose(shares[moving][:, first], 1.0), f"{name}: a crossing line moved before this one lay flat"
         checked += 1
-    return checked
+    return checked, blocked
 
 
 def box_pleat_centre(data: dict, squares: int) -> dict:
@@ -67,3 +72,10 @@ def box_pleat_centre(data: dict, squares: int) -> dict:
     return {"file_spec": 1.1, "frame_classes": ["creasePattern"], "frame_unit": "unit",
             "vertices_coords": [[float(x), 0.0, float(y)] for x, y in flat[inside]],
             "edges_vertices": edges, "edges_assignment": letters, "edges_foldAngle": angles}
+
+
+def write_box_pleat_centre(source, squares: int, folder) -> Path:
+    """Write box_pleat_centre of the FOLD file ``source`` into ``folder``; returns the new file."""
+    out = Path(folder) / f"BoxPleatPyramid_centre_{2 * squares}x{2 * squares}.fold"
+    out.write_text(json.dumps(box_pleat_centre(json.loads(Path(source).read_text()), squares)))
+    return out

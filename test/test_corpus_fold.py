@@ -11,14 +11,13 @@ minutes, so bench/corpus_fold.py measures it, and here its centre folds and its 
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from dense_modes import largest_rate
-from fold_checks import box_pleat_centre, check_crossing_order
+from fold_checks import check_crossing_order, write_box_pleat_centre
 from origami_ros.mesh.fold_order import fold_order
 from origami_ros.pattern.formats import load_any
 from origami_ros.pattern.types import FOLD_CONTROL, Keyframe
@@ -41,9 +40,7 @@ FOLDED_BY_THE_BENCH = {
 
 @pytest.mark.parametrize("name", FOLDING)
 def test_corpus_pattern_folds_to_80_percent_of_its_targets(name):
-    path = CORPUS / name
-    if not path.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
+    path = _corpus_file(name)
     report = fold_pattern(load_any(path), to=0.9, seconds=3.0, in_air=True)
     assert report.run.stable, report.reason
     assert report.run.warnings == {}
@@ -53,11 +50,17 @@ def test_corpus_pattern_folds_to_80_percent_of_its_targets(name):
     assert report.wrong_side == 0, f"{report.wrong_side} creases folded the wrong way"
 
 
-def _scheduled(name: str) -> Simulation:
-    """The corpus pattern ``name`` as a Simulation with a fold schedule (skips without the corpus)."""
+def _corpus_file(name: str) -> Path:
+    """The corpus file ``name``; skips the test without the corpus."""
     path = CORPUS / name
     if not path.exists():
         pytest.skip(f"corpus not found at {CORPUS}")
+    return path
+
+
+def _scheduled(name: str) -> Simulation:
+    """The corpus pattern ``name`` as a Simulation with a fold schedule (skips without the corpus)."""
+    path = _corpus_file(name)
     return Simulation.from_pattern(dataclasses.replace(load_any(path), profile=(
         Keyframe(0.0, {FOLD_CONTROL: 0.0}), Keyframe(1.0, {FOLD_CONTROL: 1.0}))))
 
@@ -98,25 +101,17 @@ def test_the_seed_of_every_crease_at_once_starts_each_its_own_way_except_on_the_
 
 def _box_pleat_centre(tmp_path, squares: int):
     """The central (2 squares) x (2 squares) of BoxPleatPyramid's grid as a pattern of its own."""
-    path = CORPUS / BOX_PLEAT
-    if not path.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
-    out = tmp_path / f"box_pleat_centre_{squares}.fold"
-    out.write_text(json.dumps(box_pleat_centre(json.loads(path.read_text()), squares)))
-    return load_any(out)
+    return load_any(write_box_pleat_centre(_corpus_file(BOX_PLEAT), squares, tmp_path))
 
 
 def test_the_box_pleat_folds_in_sixteen_stages_that_flat_panels_allow():
-    path = CORPUS / BOX_PLEAT
-    if not path.exists():
-        pytest.skip(f"corpus not found at {CORPUS}")
-    pattern = load_any(path)
+    pattern = load_any(_corpus_file(BOX_PLEAT))
     stages = fold_order(pattern, 0.9)
     # its 32 + 32 crease lines cross at 1024 key points, each crossing ordered; the order nests
     # from the lines of one ring to the next, four lines at a time
     assert stages.count == 16 and not stages.blocked
     assert np.bincount(stages.stage[stages.stage >= 0]).tolist() == [204] * 16
-    assert check_crossing_order(pattern, stages, np.linspace(0.0, 0.9, 65)) == 1024
+    assert check_crossing_order(pattern, stages, steps=65) == (1024, 0)
 
 
 def test_the_box_pleat_centre_folds_in_stages_and_not_all_at_once(tmp_path):

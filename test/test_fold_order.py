@@ -111,7 +111,54 @@ def test_a_later_line_starts_only_when_every_line_it_crosses_first_lies_flat(tmp
     count = ny * (nx + 1) + nx * (ny + 1)
     kinds = data.draw(st.lists(st.sampled_from("MV"), min_size=count, max_size=count))
     pattern = _load(tmp_path_factory.mktemp("grid"), _grid_segments(xs, ys, kinds))
-    check_crossing_order(pattern, fold_order(pattern, 0.9))
+    stages = fold_order(pattern, 0.9)
+    checked, blocked = check_crossing_order(pattern, stages)
+    assert checked + blocked == nx * ny  # every crossing folds both its lines here
+    assert blocked == len(stages.blocked)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 3), st.integers(1, 3), st.data())
+def test_a_box_pleated_grid_folds_one_direction_then_the_other(tmp_path_factory, nx, ny, data):
+    # every horizontal line keeps one sign; every vertical one changes sign at each crossing (3:1
+    # at every crossing): the horizontals fold flat first, then all the verticals
+    xs = [round(100 * (i + 1) / (nx + 1)) for i in range(nx)]
+    ys = [round(100 * (i + 1) / (ny + 1)) for i in range(ny)]
+    rows = data.draw(st.lists(st.sampled_from("MV"), min_size=ny, max_size=ny))
+    columns = data.draw(st.lists(st.sampled_from("MV"), min_size=nx, max_size=nx))
+    flip = {"M": "V", "V": "M"}
+    kinds = [k for k in rows for _ in range(nx + 1)]
+    for k in columns:
+        kinds += [k if n % 2 == 0 else flip[k] for n in range(ny + 1)]
+    pattern = _load(tmp_path_factory.mktemp("grid"), _grid_segments(xs, ys, kinds))
+    stages = fold_order(pattern, 0.9)
+    assert stages.count == 2 and not stages.blocked
+    assert check_crossing_order(pattern, stages) == (nx * ny, 0)
+    horizontal = [abs(pattern.key_points[pattern.key_point_names.index(ln.start)].flat[1]
+                      - pattern.key_points[pattern.key_point_names.index(ln.end)].flat[1]) < 1e-9
+                  for ln in pattern.lines]
+    creases = np.array([ln.kind == "crease" for ln in pattern.lines])
+    assert set(stages.stage[creases & np.array(horizontal)]) == {0}
+    assert set(stages.stage[creases & ~np.array(horizontal)]) == {1}
+
+
+def test_lines_that_do_not_cross_at_right_angles_are_blocked(tmp_path):
+    # a flat fold along one line leaves the halves of a skewed line apart: they cannot fold after it
+    pattern = _load(tmp_path, [(0, 50, 50, 50, "V", 1), (50, 50, 100, 50, "V", 1),
+                               (25, 0, 50, 50, "V", 1), (50, 50, 75, 100, "M", 1)])
+    stages = fold_order(pattern, 0.9)
+    assert stages.count == 0 and len(stages.blocked) == 1
+
+
+def test_the_later_line_must_fold_by_equal_and_opposite_angles(tmp_path):
+    stages = fold_order(_load(tmp_path, _cross("V", "V", "V", "M", opacity=(1.0, 1.0, 1.0, 0.5))), 0.9)
+    assert stages.count == 0 and len(stages.blocked) == 1
+
+
+def test_a_blocked_crossing_is_named_in_the_fold_report(tmp_path):
+    report = fold_pattern(_load(tmp_path, _cross("V", "V", "M", "M")), 0.9, 0.2, in_air=True)
+    assert len(report.blocked) == 1
+    assert f"1 crossings no order folds with flat panels ({report.blocked[0]})" in report.summary()
 
 
 def _largest_panel_bend(sim) -> float:

@@ -2,17 +2,19 @@
 
 Two straight crease lines that cross at a key point (a degree-4 vertex whose opposite creases are
 collinear, the grid vertex of box pleating) cannot fold at the same time with flat panels: the
-four sectors then only allow one line to fold while the other stays flat, or the other way round,
-or, once one line lies folded flat (+-180 deg), the other to fold with opposite signs on either
-side of it (folding a folded sheet again). So where a command folds both lines, the line whose
-two creases share a sign must reach flat first, and the line whose two creases have opposite
-signs folds after it. That is how people collapse box pleats (one direction, then the other) and
-the only order flat panels allow at such a crossing; folded every crease at once, as Origami
-Simulator's slider does, such a pattern fights itself (docs/corpus.md measures it).
+four sectors then only allow one line to fold while the other stays flat, or the other way round.
+Where they cross at right angles, once one line lies folded flat (+-180 deg) the two halves of the
+other lie on each other and fold together, by equal and opposite angles (folding a folded sheet
+again); at any other angle they do not, and no order folds both (Kawasaki's condition fails). So
+where a command folds both lines of a right-angle crossing, the line whose two creases share a
+sign must reach flat first, and the line whose two creases have opposite signs folds after it:
+the only order flat panels allow there. Folded every crease at once, as Origami Simulator's slider
+does, such a pattern fights itself (docs/corpus.md measures it).
 
 ``fold_order`` chains creases through straight crossings into straight crease lines, orders the
-lines by that rule and numbers the stages (longest path in the order); ``FoldStages.fractions``
-turns one fold control into per-line fold fractions that run the stages one after the other.
+lines by that rule and numbers the stages (longest path in the order: BoxPleatPyramid's 64 lines
+fold in 16 stages of four); ``FoldStages.fractions`` turns one fold control into per-line fold
+fractions that run the stages one after the other.
 """
 
 from __future__ import annotations
@@ -28,8 +30,11 @@ from ..pattern.types import CreasePattern
 STRAIGHT_RAD = 1e-3
 # A crease whose target is below this (rad) is not folded by the command.
 FOLDED_RAD = math.radians(2.0)
-# A line that must fold first has to reach flat: its targets within this (rad) of 180 deg.
+# A line that must fold first has to reach flat: its targets within this (rad) of 180 deg; the
+# line folding after it needs its two targets equal and opposite within the same.
 FLAT_RAD = math.radians(1.0)
+# Two crossing lines whose angle differs from 90 deg by less than this (rad) cross at right angles.
+RIGHT_ANGLE_RAD = 1e-3
 
 
 @dataclass(frozen=True)
@@ -40,7 +45,9 @@ class FoldStages:
     whole run. count: number of stages. flat_first: (L,) bool, lines that fold flat (their whole
     target) before a later stage can start. to: the fold fraction the other lines end at.
     blocked: key-point names where both crossing lines are commanded but no order lets flat panels
-    fold them (both pairs of the same sign, or neither, or the first line's target not flat).
+    fold them (both pairs of the same sign, or neither; the lines not at right angles; the first
+    line's targets not flat or the other's not equal and opposite; an order that goes round in a
+    circle); their lines fold over the whole run, all at once.
     """
 
     stage: np.ndarray
@@ -103,21 +110,23 @@ def fold_order(pattern: CreasePattern, to: float) -> FoldStages:
         elif len(rays) == 4 and _straight(rays[0][0], rays[2][0]) and _straight(rays[1][0], rays[3][0]):
             for a, b in ((0, 2), (1, 3)):
                 parent[root(rays[a][1])] = root(rays[b][1])
-            crossings.append((v, (rays[0][1], rays[2][1]), (rays[1][1], rays[3][1])))
+            square = abs(abs((rays[1][0] - rays[0][0]) % math.pi) - math.pi / 2) < RIGHT_ANGLE_RAD
+            crossings.append((v, (rays[0][1], rays[2][1]), (rays[1][1], rays[3][1]), square))
 
     before: dict[int, set[int]] = {}  # chain -> chains that must wait for it
     orders = []  # (key point, chain first, chain then)
     blocked = []
-    for v, pair_a, pair_b in crossings:
+    for v, pair_a, pair_b, square in crossings:
         folds = [all(abs(target(li)) >= FOLDED_RAD for li in pair) for pair in (pair_a, pair_b)]
         if not all(folds):
             continue  # one line stays flat: the other folds freely through it
         same = [math.copysign(1, target(p[0])) == math.copysign(1, target(p[1])) for p in (pair_a, pair_b)]
-        if same[0] == same[1]:
+        if same[0] == same[1] or not square:
             blocked.append(names[v])
             continue
         first, then = (pair_a, pair_b) if same[0] else (pair_b, pair_a)
-        if any(abs(abs(target(li)) - math.pi) > FLAT_RAD for li in first):
+        if any(abs(abs(target(li)) - math.pi) > FLAT_RAD for li in first) or \
+                abs(target(then[0]) + target(then[1])) > FLAT_RAD:
             blocked.append(names[v])
             continue
         before.setdefault(root(first[0]), set()).add(root(then[0]))

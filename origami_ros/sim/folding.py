@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..mesh.fold_order import fold_order
+from ..mesh.fold_order import FOLDED_RAD, fold_order
 from ..model.settings import SimSettings
 from ..pattern.errors import PatternError, Problem
 from ..pattern.types import FOLD_CONTROL, CreasePattern, Keyframe
@@ -29,11 +29,13 @@ from .simulation import Simulation
 
 RAMP_FRACTION = 0.6
 # A staged fold (fold_order) ramps over this share of the run instead: its stages run one after the
-# other, each arriving flat before the next starts (BoxPleatPyramid's 16 stages: peak edge strain
-# 5.3 % at 0.6, 4.4 % at 0.9, with about the same angles reached; docs/corpus.md)
+# other, open loop, and each needs the time to arrive flat before the next starts (BoxPleatPyramid's
+# 16 stages: peak edge strain 5.3 % at 0.6, 4.4 % at 0.9, with about the same angles reached;
+# docs/corpus.md)
 STAGED_RAMP_FRACTION = 0.9
-# Creases whose commanded angle is below this (rad) are not judged: a ratio of two tiny angles says nothing.
-MIN_JUDGED_ANGLE = math.radians(2.0)
+# Creases whose commanded angle is below this (rad) are not judged: a ratio of two tiny angles says
+# nothing (the angle below which fold_order takes a crease as left flat, too).
+MIN_JUDGED_ANGLE = FOLDED_RAD
 # A fold counts as reached when the creases get, on average, this close to the commanded angles.
 REACHED_FRACTION = 0.9
 # Automatic crease drive when a pattern sets none: every crease a spring of angular frequency
@@ -59,7 +61,9 @@ class FoldReport:
     keeps panels flat, so creases it cannot start their own way are a sign (not a proof) that the
     commanded fold cannot begin with every crease at once. stages: how many stages the fold ran in
     (0 or 1: every crease at once); flat_first: judged creases commanded to their whole target
-    (flat) because a later stage needs them there; their commanded angle is that target."""
+    (flat) because a later stage needs them there; their commanded angle is that target, whatever
+    ``to`` is. blocked: key points where two crossing lines are both commanded but no order lets
+    flat panels fold them (FoldStages.blocked)."""
 
     to: float
     angles_reached: np.ndarray
@@ -71,6 +75,7 @@ class FoldReport:
     seed_wrong_side: int = 0
     stages: int = 0
     flat_first: int = 0
+    blocked: tuple[str, ...] = ()
 
     @property
     def reason(self) -> str:
@@ -84,7 +89,9 @@ class FoldReport:
                     + (f"; the best small start that keeps panels flat turns {self.seed_wrong_side} of them the "
                        f"wrong way, so its creases cannot all fold at once"
                        + (" (fold in stages, or let panels bend)" if self.stages < 2 else "")
-                       if self.seed_wrong_side else ""))
+                       if self.seed_wrong_side else "")
+                    + (f"; at {len(self.blocked)} key points ({_first_names(self.blocked)}) no order lets flat "
+                       f"panels fold both crossing lines" if self.blocked else ""))
         return "target reached"
 
     @property
@@ -102,7 +109,9 @@ class FoldReport:
                  f"{self.seed_wrong_side} creases on the wrong side",
                  f"fold order         " + (f"{self.stages} stages; {self.flat_first} creases fold flat (their whole "
                                           f"target) before the straight lines that cross them can fold"
-                                          if self.stages > 1 else "every crease at once"),
+                                          if self.stages > 1 else "every crease at once")
+                 + (f"; {len(self.blocked)} crossings no order folds with flat panels "
+                    f"({_first_names(self.blocked)})" if self.blocked else ""),
                  f"fraction reached   {100 * self.fraction:.1f} % of the way to the commanded angles",
                  f"wrong side         {self.wrong_side} creases ended folded the other way"]
         if len(reached_deg):
@@ -110,6 +119,10 @@ class FoldReport:
             lines.append(f"angle error        mean {err.mean():.2f} deg, largest {err.max():.2f} deg")
         lines.append(f"result             {self.reason}")
         return "\n".join(lines)
+
+
+def _first_names(names: tuple[str, ...], shown: int = 3) -> str:
+    return ", ".join(names[:shown]) + (", ..." if len(names) > shown else "")
 
 
 def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = SEED_MAX_STRAIN) -> float:
@@ -161,7 +174,8 @@ def has_own_creases(pattern: CreasePattern) -> bool:
 def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settings: SimSettings | None = None,
                  on_step: Callable[[Simulation], None] | None = None, in_air: bool = False,
                  seeded: bool = True, staged: bool = True) -> FoldReport:
-    """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time.
+    """Fold ``pattern`` to ``to`` (0..1) of its target angles within ``seconds`` of simulated time
+    (staged: the lines that must lie flat before crossing lines can fold go to their whole target).
 
     in_air: fold without gravity and contact, as Origami Simulator does; otherwise the sheet folds
     on the ground under gravity with the scene's objects, as its effects declare. seeded: start
@@ -178,9 +192,8 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     if not targeted:
         raise PatternError(Problem(f"pattern '{pattern.name}'", "no crease has a target angle, so there is "
                                                                "nothing to fold to"))
-    stages = fold_order(pattern, to) if staged else None
-    if stages is not None and not stages.staged:
-        stages = None
+    order = fold_order(pattern, to) if staged else None
+    stages = order if order is not None and order.staged else None
     # the seed starts the first stage SEED_FRACTION of its way
     seed = (min(SEED_FRACTION, to) if stages is None else to * SEED_FRACTION / stages.count) if seeded else 0.0
     ramp = RAMP_FRACTION if stages is None else STAGED_RAMP_FRACTION
@@ -220,9 +233,10 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     seed_wrong_side = 0
     if seed_side is not None:
         # creases of later stages are meant to stay flat in the seed: only those it moves count
-        moved = judged & (np.abs(creases.rest_angles(seed) - creases.rest) > 0)
+        share = seed if stages is None else stages.fractions(seed)[creases.table.line]
+        moved = judged & (share > 0)
         seed_wrong_side = int(np.sum(np.sign(seed_side[moved]) != np.sign((commanded_all - start)[moved])))
     flat_first = 0 if stages is None or creases is None else \
         int(np.sum(stages.flat_first[creases.table.line][judged]))
     return FoldReport(to, reached_angles, commanded, fraction, reached, run, seed_angle, seed_wrong_side,
-                      0 if stages is None else stages.count, flat_first)
+                      0 if stages is None else stages.count, flat_first, () if order is None else order.blocked)

@@ -53,6 +53,8 @@ class RunReport:
             f"stable             {'yes' if self.stable else 'NO: ' + str(self.divergence)}",
             f"largest edge strain {100 * self.max_edge_strain:.3f} %",
             f"deepest penetration {1000 * self.max_penetration_m:.3f} mm",
+            "mujoco warnings    " + (", ".join(f"{name} x {count}" for name, count in self.warnings.items())
+                                     if self.warnings else "none"),
         ]
         for name, pos in self.objects.items():
             lines.append(f"object {name:<11} ended at ({pos[0]:+.4f}, {pos[1]:+.4f}, {pos[2]:+.4f}) m")

@@ -1,7 +1,8 @@
 """Hard cases built to break a simulator stay numerically stable at every preset but ``fast``.
 
 Each case asserts, over its whole run: no NaN or infinity, no MuJoCo warning, bounded kinetic
-energy, bounded edge strain and bounded penetration. The ``fast`` preset (1 ms steps) is run too;
+energy, bounded edge strain and bounded penetration, and, where HAPPENED names it, that the hard
+thing happened (the fold reached 170 deg, the ball landed, the sheet lay pressed on the ground). The ``fast`` preset (1 ms steps) is run too;
 where it fails, KNOWN_FAST_FAILURES says how, and the test then checks that it still fails
 that way, so the documentation cannot go stale.
 """
@@ -156,8 +157,32 @@ CASES = ["sliver_and_near_collinear", "tiny_panel_beside_large", "stiff_elastici
          "sheet_pressed_flat", "sixty_second_run"]
 
 
-def _run_checked(pattern, seconds: float, preset: str) -> list[str]:
-    """Run under the guard at a preset; return every bound that was broken (empty when healthy)."""
+def _lowest_flex_z(sim) -> float:
+    return float(sim.flex_vertices()[:, 2].min())
+
+
+def _highest_flex_z(sim) -> float:
+    return float(sim.flex_vertices()[:, 2].max())
+
+
+# What each case must have done by its end, so that a run that stayed calm by doing nothing fails:
+# (what, check(sim) -> bool)
+HAPPENED = {
+    "folding_to_180_degrees": ("the crease folded past 170 deg",
+                               lambda sim: float(np.degrees(np.abs(sim.fold_angles())).max()) > 170.0),
+    "sphere_dropped_from_30_cm": ("the ball fell 30 cm and came to rest below 3 cm",
+                                  lambda sim: float(sim.object_position("ball")[2]) < 0.03),
+    "sheet_pressed_flat": ("the servos drove every key point 2 cm below the ground and it held them within 5 mm",
+                           lambda sim: float(sim.data.ctrl.max()) <= -0.0199 and _lowest_flex_z(sim) > -0.005),
+    "tiny_panel_beside_large": ("both panels fell 3 cm onto the ground", lambda sim: _highest_flex_z(sim) < 0.005),
+    "stiff_elasticity": ("the stiff pair fell 5 cm onto the ground", lambda sim: _highest_flex_z(sim) < 0.005),
+    "sixty_second_run": ("60 s were simulated", lambda sim: sim.time >= 60.0 - 1e-9),
+}
+
+
+def _run_checked(pattern, seconds: float, preset: str, case: str | None = None) -> list[str]:
+    """Run under the guard at a preset; return every bound that was broken (empty when healthy),
+    and, for a named case, whether it failed to do what HAPPENED says it must."""
     chosen = settings_for(preset)
     sim = Simulation.from_pattern(pattern, chosen.settings, chosen.refinement)
     peak_kinetic = [0.0]
@@ -180,6 +205,8 @@ def _run_checked(pattern, seconds: float, preset: str) -> list[str]:
         broken.append(f"edge strain {report.max_edge_strain:.3g}")
     if report.max_penetration_m > MAX_PENETRATION_M:
         broken.append(f"penetration {1000 * report.max_penetration_m:.2f} mm")
+    if case in HAPPENED and report.stable and not HAPPENED[case][1](sim):
+        broken.append(f"did not happen: {HAPPENED[case][0]}")
     return broken
 
 
@@ -189,7 +216,7 @@ def test_hard_case_stays_stable(case, preset):
     if case == "sixty_second_run" and preset == "reference":
         pytest.skip("60 s at 0.1 ms steps is 600 000 steps; the accurate preset covers the long run")
     pattern, seconds = _case(case)
-    broken = _run_checked(pattern, seconds, preset)
+    broken = _run_checked(pattern, seconds, preset, case)
     if preset == "fast" and case in KNOWN_FAST_FAILURES:
         assert broken, f"{case} at fast no longer fails; update KNOWN_FAST_FAILURES"
         assert KNOWN_FAST_FAILURES[case] in " ".join(broken)

@@ -144,8 +144,9 @@ def test_commands_are_followed(rig):
 def test_bad_commands_are_refused(rig, values, reason):
     emulator, node, client = rig
     goals = (emulator.motor(1).goal_ticks, emulator.motor(2).goal_ticks)
+    seen = node.output().count(reason)  # the rig is shared: an earlier case may have logged it already
     client.send(values)
-    wait_for(lambda: reason in node.output(), 10.0, what=f"refusal '{reason}' in the node's log")
+    wait_for(lambda: node.output().count(reason) > seen, 10.0, what=f"a new refusal '{reason}' in the node's log")
     time.sleep(0.2)
     assert (emulator.motor(1).goal_ticks, emulator.motor(2).goal_ticks) == goals
 

@@ -259,15 +259,21 @@ def test_run_profile_turns_both_motors_75_degrees(ros):
 def test_evaluate_scores_the_default_catapult_the_same_twice(ros):
     from origami_ros.optimize.objective import evaluate
 
+    ros.wait_message("joint_states", 5.0)
+    with ros._lock:
+        published_before = len(ros.joint_stamps)
     first = json.loads(ros.trigger("evaluate", 60.0).message)
     second = json.loads(ros.trigger("evaluate", 60.0).message)
+    with ros._lock:
+        published_during = len(ros.joint_stamps) - published_before
     for result in (first, second):
         assert {"metrics", "stable", "sim_time_s", "wall_time_s", "design"} <= set(result)
         assert result["stable"] and result["design"] == {"fold_angle_deg": 130.0, "arm_length_m": 0.11}
     assert first["metrics"]["distance_m"] > 0.2
     assert second["metrics"] == first["metrics"] and not second["rebuilt"]
     assert first["metrics"]["distance_m"] == pytest.approx(evaluate(130.0, 0.11).distance_m, abs=1e-9)
-    assert ros.get("joint_states") is not None  # the live node kept publishing meanwhile
+    # the live node kept publishing while the evaluations ran in their own thread
+    assert published_during >= 5, f"{published_during} joint_states during two evaluations"
 
 
 def test_evaluate_follows_a_design_set_through_the_parameter_service(ros):

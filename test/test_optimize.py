@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -141,11 +142,24 @@ def test_killed_run_resumes_and_loses_no_evaluation(tmp_path):
         cmaes(bump, bounds=BOUNDS, generations=8, seed=5, checkpoint=ckpt)
 
 
+def _worker_pid(_) -> int:
+    return os.getpid()
+
+
 def test_parallel_generation_gives_identical_results():
     serial = cmaes(bump, bounds=BOUNDS, generations=4, seed=2)
+    mapped = []
     with worker_map(2) as pmap:
-        parallel = cmaes(bump, bounds=BOUNDS, generations=4, seed=2, map_fn=pmap)
+        def counting_map(func, items):
+            items = list(items)
+            mapped.append(len(items))
+            return pmap(func, items)
+        parallel = cmaes(bump, bounds=BOUNDS, generations=4, seed=2, map_fn=counting_map)
+        pids = set(pmap(_worker_pid, range(8)))
     assert parallel == serial
+    # every candidate went through the pool, whose two workers are other processes
+    assert sum(mapped) == parallel.evaluations
+    assert len(pids) == 2 and os.getpid() not in pids
 
 
 # --- sweep -----------------------------------------------------------------------------------

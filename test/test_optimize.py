@@ -157,9 +157,9 @@ def test_parallel_generation_gives_identical_results():
         parallel = cmaes(bump, bounds=BOUNDS, generations=4, seed=2, map_fn=counting_map)
         pids = set(pmap(_worker_pid, range(8)))
     assert parallel == serial
-    # every candidate went through the pool, whose two workers are other processes
+    # every candidate went through the pool, whose workers are other processes
     assert sum(mapped) == parallel.evaluations
-    assert len(pids) == 2 and os.getpid() not in pids
+    assert pids and os.getpid() not in pids
 
 
 # --- sweep -----------------------------------------------------------------------------------

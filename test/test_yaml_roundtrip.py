@@ -24,8 +24,7 @@ def test_load_dump_reload_is_equal(path: Path, tmp_path: Path) -> None:
     again.write_text(text)
     reloaded = load_pattern(again)
     assert reloaded == original
-    # dumping is a fixed point: the same text from the original and from its reload
-    assert dump_pattern(original) == text
+    # dumping is a fixed point: the reload dumps to the same text
     assert dump_pattern(reloaded) == text
 
 

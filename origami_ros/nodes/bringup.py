@@ -16,23 +16,48 @@ import time
 STOP_TIMEOUT_S = 10.0
 
 
+def _ros_args(namespace: str | None) -> list[str]:
+    return ["--ros-args"] + (["-r", f"__ns:=/{namespace.strip('/')}"] if namespace else [])
+
+
+def sim_node_command(pattern: str | None, preset: str | None, namespace: str | None = None,
+                     start_paused: bool = False) -> list[str]:
+    """The command line of one sim node."""
+    params = ["-p", f"pattern:={pattern or 'catapult'}"]
+    if preset:
+        params += ["-p", f"preset:={preset}"]
+    if start_paused:
+        params += ["-p", "start_paused:=true"]
+    return [sys.executable, "-m", "origami_ros.nodes.sim_node", *_ros_args(namespace), *params]
+
+
 def node_commands(mode: str, pattern: str | None, port: str | None, namespace: str | None, emulate: bool,
                   preset: str | None) -> list[list[str]]:
     """The command line of each node of the set."""
-    ros_args = ["--ros-args"]
-    if namespace:
-        ros_args += ["-r", f"__ns:=/{namespace.strip('/')}"]
     if mode == "sim":
-        params = ["-p", f"pattern:={pattern or 'catapult'}"]
-        if preset:
-            params += ["-p", f"preset:={preset}"]
-        return [[sys.executable, "-m", "origami_ros.nodes.sim_node", *ros_args, *params]]
+        return [sim_node_command(pattern, preset, namespace)]
+    ros_args = _ros_args(namespace)
     params = []
     if port:
         params += ["-p", f"port:={port}"]
     if emulate:
         params += ["-p", "emulate:=true"]
     return [[sys.executable, "-m", "origami_ros.nodes.dynamixel_node", *ros_args, *params]]
+
+
+def stop_process_groups(children: list[subprocess.Popen], timeout_s: float = STOP_TIMEOUT_S) -> None:
+    """SIGINT every child's process group (the dynamixel node turns torque off on it); SIGKILL the
+    groups still running after ``timeout_s``."""
+    for c in children:
+        if c.poll() is None:
+            os.killpg(c.pid, signal.SIGINT)
+    deadline = time.monotonic() + timeout_s
+    for c in children:
+        try:
+            c.wait(max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            os.killpg(c.pid, signal.SIGKILL)
+            c.wait()
 
 
 def run(commands: list[list[str]]) -> int:
@@ -48,16 +73,7 @@ def run(commands: list[list[str]]) -> int:
         while not stopping["flag"] and all(c.poll() is None for c in children):
             time.sleep(0.1)
     finally:
-        for c in children:
-            if c.poll() is None:
-                os.killpg(c.pid, signal.SIGINT)
-        deadline = time.monotonic() + STOP_TIMEOUT_S
-        for c in children:
-            try:
-                c.wait(max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                os.killpg(c.pid, signal.SIGKILL)
-                c.wait()
+        stop_process_groups(children)
         for s, handler in previous.items():
             signal.signal(s, handler)
     codes = [c.returncode for c in children]

@@ -6,36 +6,20 @@ the CPU to `evaluate`; the optimizer node spreads each generation's candidates a
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
-import sys
 
 import rclpy
 
+from .bringup import sim_node_command, stop_process_groups
 from .optimizer_node import OptimizerConfig, OptimizerNode, run_with_executor
 
 
 def start_sim_nodes(count: int, preset: str, pattern: str = "catapult") -> tuple[list[str], list[subprocess.Popen]]:
     namespaces = [f"sim{i}" for i in range(count)]
-    procs = [subprocess.Popen([sys.executable, "-m", "origami_ros.nodes.sim_node", "--ros-args", "-r",
-                               f"__ns:=/{ns}", "-p", f"pattern:={pattern}", "-p", f"preset:={preset}",
-                               "-p", "start_paused:=true"], start_new_session=True,
+    procs = [subprocess.Popen(sim_node_command(pattern, preset, ns, start_paused=True), start_new_session=True,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
              for ns in namespaces]
     return namespaces, procs
-
-
-def stop(procs: list[subprocess.Popen]) -> None:
-    for p in procs:
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
-    for p in procs:
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
 
 
 def optimize_via_ros(out_dir, runs: int, generations: int, popsize: int | None, seed: int, preset: str,
@@ -52,4 +36,4 @@ def optimize_via_ros(out_dir, runs: int, generations: int, popsize: int | None, 
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        stop(procs)
+        stop_process_groups(procs)

@@ -61,3 +61,31 @@ def test_optimizer_node_matches_in_process_and_survives_a_silent_sim_node(tmp_pa
     assert _candidates(data) == _candidates(reference)
     assert data["best"]["distance_m"] == reference["best"]["distance_m"]
     assert "retrying elsewhere" in (tmp_path / "optimizer.log").read_text()
+
+
+def _answered(response):
+    from rclpy.task import Future
+
+    future = Future()
+    future.set_result(response)
+    return future
+
+
+def test_a_non_finite_distance_scores_zero_instead_of_failing_the_node():
+    from types import SimpleNamespace
+
+    from rcl_interfaces.msg import SetParametersResult
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import Trigger
+
+    from origami_ros.nodes.optimizer_node import evaluate_on
+
+    reply = json.dumps({"metrics": {"distance_m": None, "launched": True}, "stable": True, "sim_time_s": 1.0})
+    client = SimpleNamespace(
+        namespace="sim0",
+        set_parameters=SimpleNamespace(call_async=lambda request: _answered(SetParameters.Response(
+            results=[SetParametersResult(successful=True)] * 2))),
+        evaluate=SimpleNamespace(call_async=lambda request: _answered(Trigger.Response(success=True, message=reply))))
+    score, info = evaluate_on(client, (130.0, 0.11), timeout_s=1.0)  # no exception: no retry elsewhere
+    assert score == 0.0 and info["distance_m"] == 0.0
+    assert "not finite" in info["error"]

@@ -11,6 +11,7 @@ the run; it sits out RETIRE_S before it gets work again.
 from __future__ import annotations
 
 import json
+import math
 import queue
 import threading
 import time
@@ -91,11 +92,16 @@ def evaluate_on(client: SimNodeClient, x: Sequence[float], timeout_s: float) -> 
     reply = _wait(client.evaluate.call_async(Trigger.Request()), timeout_s)
     result = json.loads(reply.message)
     metrics = result.get("metrics", {})
+    distance = metrics.get("distance_m", 0.0)
+    # the sim node writes a non-finite number as null: that design scored nothing, the node did not fail
+    finite = isinstance(distance, (int, float)) and math.isfinite(distance)
+    error = "" if reply.success else str(result.get("error", reply.message))
+    if not finite:
+        error = (error + "; " if error else "") + "distance_m was not finite"
     info = {PARAMETER_NAMES[0]: float(x[0]), PARAMETER_NAMES[1]: float(x[1]),
-            "distance_m": float(metrics.get("distance_m", 0.0)), "stable": bool(result.get("stable", False)),
+            "distance_m": float(distance) if finite else 0.0, "stable": bool(result.get("stable", False)),
             "launched": bool(metrics.get("launched", False)), "sim_time_s": float(result.get("sim_time_s", 0.0)),
-            "wall_time_s": float(result.get("wall_time_s", 0.0)), "node": client.namespace,
-            "error": "" if reply.success else str(result.get("error", reply.message))}
+            "wall_time_s": float(result.get("wall_time_s", 0.0)), "node": client.namespace, "error": error}
     return info["distance_m"] if reply.success else 0.0, info
 
 

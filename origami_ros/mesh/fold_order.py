@@ -100,7 +100,7 @@ def fold_order(pattern: CreasePattern, to: float) -> FoldStages:
         t = lines[li].target_angle
         return 0.0 if t is None else t
 
-    crossings = []  # (key point, (first pair), (second pair)) at straight crossings
+    crossings = []  # (key point, (one line's pair), (the other's), at right angles) at straight crossings
     for v, rays in enumerate(incident):
         if any(lines[li].kind != "crease" for _, li in rays):
             continue  # a boundary or cut key point: its sectors are not closed, nothing locks
@@ -113,7 +113,6 @@ def fold_order(pattern: CreasePattern, to: float) -> FoldStages:
             square = abs(abs((rays[1][0] - rays[0][0]) % math.pi) - math.pi / 2) < RIGHT_ANGLE_RAD
             crossings.append((v, (rays[0][1], rays[2][1]), (rays[1][1], rays[3][1]), square))
 
-    before: dict[int, set[int]] = {}  # chain -> chains that must wait for it
     orders = []  # (key point, chain first, chain then)
     blocked = []
     for v, pair_a, pair_b, square in crossings:
@@ -129,9 +128,11 @@ def fold_order(pattern: CreasePattern, to: float) -> FoldStages:
                 abs(target(then[0]) + target(then[1])) > FLAT_RAD:
             blocked.append(names[v])
             continue
-        before.setdefault(root(first[0]), set()).add(root(then[0]))
         orders.append((v, root(first[0]), root(then[0])))
 
+    before: dict[int, set[int]] = {}  # chain -> chains that must wait for it
+    for _, first, then in orders:
+        before.setdefault(first, set()).add(then)
     chains = sorted({root(li) for li in range(len(lines))})
     stage_of = {c: -1 for c in chains}
     ordered = set(before) | {c for after in before.values() for c in after}

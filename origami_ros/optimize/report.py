@@ -76,6 +76,7 @@ def _pyplot():
 
     return plt
 
+
 def _load_sweep(out_dir: Path) -> tuple[dict | None, Grid | None]:
     if not (out_dir / SWEEP_CSV).exists():
         return None, None

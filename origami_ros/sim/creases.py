@@ -151,7 +151,6 @@ class CreaseForces:
                 self._slide_dofs[v] = -1
                 if model.body_weldid[body] != 0:  # fixed to the world: nothing to push
                     self._general.append(v)
-        self._used = np.unique(self.table.vertices) if len(self.table.line) else np.zeros(0, int)
         self._interior = panel_interior_hinges(built)
         # z slides a seed may move: not actuated (an actuator would pull it back at once) nor limited
         actuated = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)
@@ -291,12 +290,16 @@ class CreaseForces:
                 adr[v] = self.model.jnt_qposadr[self.model.dof_jntid[dof]]
         return adr
 
+    def shares(self, fold_fraction: float) -> float | np.ndarray:
+        """The fraction of its target each crease is commanded to at the fold control
+        ``fold_fraction``: the control itself, or with ``stages`` set (C,) each crease's own."""
+        return fold_fraction if self.stages is None else self.stages.fractions(fold_fraction)[self.table.line]
+
     def rest_angles(self, fold_fraction: float) -> np.ndarray:
         """(C,) rest angles with the fold schedule applied: rest + f (target - rest) where targeted,
-        f the fold control, or with ``stages`` set each crease's own fraction of its stage."""
+        f = shares(fold_fraction)."""
         target = self.table.target
-        f = fold_fraction if self.stages is None else self.stages.fractions(fold_fraction)[self.table.line]
-        return np.where(np.isnan(target), self.rest, self.rest + f * (target - self.rest))
+        return np.where(np.isnan(target), self.rest, self.rest + self.shares(fold_fraction) * (target - self.rest))
 
     def vertex_velocities(self) -> np.ndarray:
         """(V, 3) vertex velocities, m/s."""

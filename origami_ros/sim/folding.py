@@ -138,8 +138,7 @@ def seed_commanded_branch(sim: Simulation, fraction: float, max_strain: float = 
     sim.reset()
     creases = sim.creases
     # toward the targets from where the sheet starts (not from a rest angle the pattern may set)
-    share = fraction if creases.stages is None else creases.stages.fractions(fraction)[creases.table.line]
-    wanted = share * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
+    wanted = creases.shares(fraction) * (creases.table.target - creases.start_angles)  # NaN where a crease has no target
     offsets = creases.branch_seed(wanted)
     addresses = creases.z_qpos_addresses()
     moved = addresses >= 0
@@ -233,8 +232,7 @@ def fold_pattern(pattern: CreasePattern, to: float, seconds: float = 3.0, settin
     seed_wrong_side = 0
     if seed_side is not None:
         # creases of later stages are meant to stay flat in the seed: only those it moves count
-        share = seed if stages is None else stages.fractions(seed)[creases.table.line]
-        moved = judged & (share > 0)
+        moved = judged & (creases.shares(seed) > 0)
         seed_wrong_side = int(np.sum(np.sign(seed_side[moved]) != np.sign((commanded_all - start)[moved])))
     flat_first = 0 if stages is None or creases is None else \
         int(np.sum(stages.flat_first[creases.table.line][judged]))

@@ -10,7 +10,8 @@ air. --free-facets turns panel bending off, so the triangles of a panel hinge fr
 starts from the exactly flat sheet; --self-contact folds in the air with the sheet touching itself;
 --all-at-once folds every crease at once where the default folds crossing crease lines in stages;
 --centre N folds only BoxPleatPyramid's central 2N x 2N squares (test/fold_checks.py cuts them out);
---staged-ramp sets the share of the run a staged fold ramps over.
+--staged-ramp sets the share of the run a staged fold ramps over; --detail lists the creases by
+commanded angle and those on the wrong side.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -35,8 +38,23 @@ CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
 LARGE_KEY_POINTS = 1000
 
 
+def detail(report) -> str:
+    """The judged creases grouped by commanded angle (mean error in each group), and every crease
+    that ended on the wrong side with its reached and commanded angles, degrees."""
+    reached, commanded = np.degrees(report.angles_reached), np.degrees(report.angles_commanded)
+    out = []
+    for angle in np.unique(np.round(np.abs(commanded))):
+        group = np.round(np.abs(commanded)) == angle
+        out.append(f"  commanded +-{angle:.0f} deg: {group.sum()} creases, mean error "
+                   f"{np.abs(reached[group] - commanded[group]).mean():.1f} deg")
+    wrong = np.flatnonzero(np.sign(reached) != np.sign(commanded))
+    out += [f"  wrong side: reached {reached[c]:+.1f} deg, commanded {commanded[c]:+.1f} deg" for c in wrong]
+    return "\n".join(out)
+
+
 def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | None, seeded: bool = True,
-             staged: bool = True) -> str:
+             staged: bool = True, details: bool = False) -> str:
+    """The table cell for one fold; with details, the detail lines are printed after the fold."""
     last = {}
 
     def keep(sim):
@@ -55,6 +73,8 @@ def fold_row(pattern, to: float, seconds: float, in_air: bool, image: Path | Non
         recorder.close()
     verdict = "reached" if report.reached else ("diverged" if not report.run.stable else "short")
     stages = f" in {report.stages} stages" if report.stages > 1 else ""
+    if details:
+        print(f"{pattern.name}, {'in the air' if in_air else 'on the ground'}:\n{detail(report)}", flush=True)
     return (f"{verdict}{stages}: {100 * report.fraction:.1f} % of the way, {wrong} of {len(report.angles_commanded)} on "
             f"the wrong side, strain "
             f"{100 * report.run.max_edge_strain:.2f} %, "
@@ -74,6 +94,8 @@ def main() -> None:
                         help="in the air, let the sheet touch itself (the sheet-sheet contact pair)")
     parser.add_argument("--all-at-once", action="store_true",
                         help="fold every crease at once, no stages (fold_pattern staged=False)")
+    parser.add_argument("--detail", action="store_true",
+                        help="in the air, also list creases by commanded angle and every crease on the wrong side")
     parser.add_argument("--staged-ramp", type=float, default=None,
                         help="share of the run a staged fold ramps over (default folding.STAGED_RAMP_FRACTION)")
     parser.add_argument("--centre", type=int, default=None,
@@ -116,7 +138,7 @@ def main() -> None:
         image = images / f"corpus_{path.stem}.png" if images else None
         # in the air; --self-contact does it by hand, since fold_pattern(in_air=True) turns contact off
         air = fold_row(pattern, args.to, args.seconds, not args.self_contact, image, not args.unseeded,
-                       not args.all_at_once)
+                       not args.all_at_once, args.detail)
         # the ground run of a large pattern would double a long wait for a column nobody needs
         ground = fold_row(pattern, args.to, args.seconds, False, None, not args.unseeded, not args.all_at_once) \
             if len(pattern.key_points) <= LARGE_KEY_POINTS and not args.self_contact else "not run"

@@ -121,3 +121,54 @@ def test_step_response_damping_ratio_matches_the_configured_damping():
     measured = delta / math.sqrt(4 * math.pi ** 2 + delta ** 2)
     assert 0.05 < zeta < 0.5  # an underdamped response, so the decrement is meaningful
     assert measured == pytest.approx(zeta, rel=0.10)
+
+
+def _reference_forces(sim: Simulation, fold_fraction: float = 0.0) -> tuple[np.ndarray, float]:
+    """The crease forces (qfrc (nv,), damping power W) written out with numpy and MuJoCo's own
+    mj_objectVelocity and mj_applyFT: the formulation the compiled kernel must reproduce."""
+    import mujoco
+
+    c, m, d = sim.creases, sim.model, sim.data
+    mujoco.mj_kinematics(m, d)
+    rho, grad = fold_angles_and_gradients(c.positions(), c.table.vertices)
+    rho = c._last + (rho - c._last + np.pi) % (2 * np.pi) - np.pi
+    velocity = np.where(c._slide_dofs >= 0, d.qvel[np.maximum(c._slide_dofs, 0)], 0.0)
+    out = np.zeros(6)
+    for v in c._general:
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, int(c.body_ids[v]), out, 0)
+        velocity[v] = out[3:]
+    rate = np.einsum("cvk,cvk->c", grad, velocity[c.table.vertices])
+    torque = -(c.weights * (rho - c.rest_angles(fold_fraction)) + c.dampers * rate)
+    forces = np.zeros((len(c.body_ids), 3))
+    np.add.at(forces, c.table.vertices, torque[:, None, None] * grad)
+    qfrc = np.zeros(m.nv)
+    mask = c._slide_dofs >= 0
+    np.add.at(qfrc, c._slide_dofs[mask], forces[mask])
+    for v in c._general:
+        mujoco.mj_applyFT(m, d, forces[v], np.zeros(3), d.xpos[c.body_ids[v]], int(c.body_ids[v]), qfrc)
+    return qfrc, float(np.sum(c.dampers * rate * rate))
+
+
+def test_compiled_crease_forces_match_the_numpy_and_mujoco_formulation():
+    """On the catapult in motion (vertices on world slides and on the motors' horns both), the
+    compiled kernel's generalized forces and damping power equal the reference to rounding."""
+    from origami_ros.designs import catapult
+
+    sim = Simulation.from_pattern(catapult(160.0, 0.18))
+    assert len(sim.creases._general) and (sim.creases._slide_dofs >= 0).any()  # both kinds of vertex present
+    compared = 0
+    for step in range(400):
+        sim.step(follow_profile=True)
+        if step % 40:
+            continue
+        sim.data.qvel[:] += np.random.default_rng(step).normal(scale=0.05, size=sim.model.nv)
+        last = sim.creases._last.copy()
+        expected, power = _reference_forces(sim)
+        sim.creases._last[:] = last
+        sim.creases.apply(0.0)
+        scale = np.abs(expected).max()
+        assert scale > 0
+        np.testing.assert_allclose(sim.data.qfrc_applied, expected, rtol=0, atol=1e-12 * scale)
+        assert sim.creases.last_damping_power == pytest.approx(power, rel=1e-10, abs=1e-18)
+        compared += 1
+    assert compared == 10

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from ..pattern.fold_order import FoldStages
+from .kernels import crease_step
 from ..model.mjcf import BuiltModel
 from ..pattern.types import CreasePattern
 
@@ -195,8 +196,25 @@ class CreaseForces:
         # a staged fold (fold_order) runs the fold control through its lines one stage after another
         self.stages: FoldStages | None = None
         self._velocity = np.zeros((len(self.body_ids), 3))
+        # the vertices on other joints: each one's tree (its subtree_com) and the last dof of its first
+        # movable ancestor, where MuJoCo's Jacobian walk starts
+        self._general = np.array(self._general, dtype=np.int64)
+        self._general_root = np.array(model.body_rootid[self.body_ids[self._general]], dtype=np.int64)
+        self._dof_parent = np.array(model.dof_parentid, dtype=np.int64)
+        self._general_chain = np.array([self._chain_dof(model, int(self.body_ids[v])) for v in self._general],
+                                       dtype=np.int64)
+        self._forces = np.zeros((len(self.body_ids), 3))
+        # no crease has a fold target: the rest angles are ``rest`` whatever the fold fraction
+        self._untargeted = bool(np.isnan(self.table.target).all())
         # W the dampers took out at the last ``apply`` (the energy budget integrates it)
         self.last_damping_power: float | None = None
+
+    @staticmethod
+    def _chain_dof(model: mujoco.MjModel, body: int) -> int:
+        """The last dof of ``body``'s first ancestor with dofs (itself included), -1 if fixed."""
+        while body and not model.body_dofnum[body]:
+            body = int(model.body_parentid[body])
+        return int(model.body_dofadr[body] + model.body_dofnum[body] - 1) if body else -1
 
     def positions(self) -> np.ndarray:
         """(V, 3) vertex positions, m."""
@@ -345,25 +363,17 @@ class CreaseForces:
 
     def apply(self, fold_fraction: float = 0.0) -> None:
         """Write the crease forces into qfrc_applied (replacing what was there)."""
-        qfrc = self.data.qfrc_applied
-        qfrc[:] = 0.0
         if not len(self.table.line):
+            self.data.qfrc_applied[:] = 0.0
             return
         # xpos still holds the previous step's pose; a spring acting on it lags one step behind,
         # which pumps energy in (an effective damping ratio of about -omega h / 2)
         mujoco.mj_kinematics(self.model, self.data)
-        rho, grad = fold_angles_and_gradients(self.positions(), self.table.vertices)
-        rho = self._unwrap(rho)
-        velocity = self.vertex_velocities()
-        rate = np.einsum("cvk,cvk->c", grad, velocity[self.table.vertices])
-        torque = -(self.weights * (rho - self.rest_angles(fold_fraction)) + self.dampers * rate)
-        self.last_damping_power = float(np.sum(self.dampers * rate * rate))
-        forces = np.zeros((len(self.body_ids), 3))
-        np.add.at(forces, self.table.vertices, torque[:, None, None] * grad)
-        dofs = self._slide_dofs
-        mask = dofs >= 0
-        np.add.at(qfrc, dofs[mask], forces[mask])
-        zero = np.zeros(3)
-        for v in self._general:
-            mujoco.mj_applyFT(self.model, self.data, forces[v], zero, self.data.xpos[self.body_ids[v]],
-                              int(self.body_ids[v]), qfrc)
+        rest = self.rest if self._untargeted and self.stages is None else self.rest_angles(fold_fraction)
+        if self._last is None:
+            self.angles()
+        d = self.data
+        self.last_damping_power = crease_step(
+            d.xpos, self.body_ids, d.qvel, self.table.vertices, self.weights, self.dampers, rest, self._last,
+            self._slide_dofs, self._general, self._general_chain, self._general_root, d.subtree_com, d.xipos,
+            d.cvel, d.cdof, self._dof_parent, d.qfrc_applied, self._forces)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from .kernels import GUARD_ENERGY, GUARD_NON_FINITE, GUARD_OK, GUARD_SPEED, GUARD_WARNING, guard_scan
 from .simulation import Simulation
 
 
@@ -42,33 +43,41 @@ class StabilityGuard:
     def __init__(self, sim: Simulation, limits: GuardLimits | None = None):
         self.sim = sim
         self.limits = limits or GuardLimits()
-        self._warned = sim.warning_counts().copy()
+        self._counts = sim.warning_counts()  # a view: MuJoCo updates it in place
+        self._warned = self._counts.copy()
+        # 1 / rest length of every flex edge, 1/m (none: a model without flex edges)
+        self._inverse_rest = sim._inverse_rest if sim._inverse_rest is not None else np.zeros(0)
         self.last_strain = sim.edge_strain()
 
     def check(self, step: int) -> Divergence | None:
-        sim, m, d = self.sim, self.sim.model, self.sim.data
-        if not sim.is_finite():
+        """The Divergence the present state shows at ``step``, else None (and ``last_strain`` updated).
+
+        One compiled pass tests everything (``kernels.guard_scan``); only a run that tripped pays
+        for finding where."""
+        sim, d, limits = self.sim, self.sim.data, self.limits
+        verdict, strain = guard_scan(d.qpos, d.qvel, float(d.energy[1]), d.flexedge_length, self._inverse_rest,
+                                     self._counts, self._warned, limits.max_speed, limits.max_kinetic_energy,
+                                     limits.max_strain)
+        if verdict == GUARD_OK:
+            self.last_strain = strain
+            return None
+        if verdict == GUARD_NON_FINITE:
             bad = np.flatnonzero(~np.isfinite(d.qvel)) if not np.all(np.isfinite(d.qvel)) else \
                 np.flatnonzero(~np.isfinite(d.qpos))
             return Divergence(sim.time, step, "non-finite state (NaN or infinity)", self._dof_body(int(bad[0])))
-        counts = sim.warning_counts()
-        if (counts > self._warned).any():
-            name = mujoco.mjtWarning(int(np.argmax(counts > self._warned))).name
+        if verdict == GUARD_WARNING:
+            name = mujoco.mjtWarning(int(np.argmax(self._counts > self._warned))).name
             return Divergence(sim.time, step, f"MuJoCo warning {name}", self._warning_where(name))
-        if d.qvel.size:
+        if verdict == GUARD_SPEED:
             fastest = float(np.abs(d.qvel).max())
-            if fastest > self.limits.max_speed:
-                dof = int(np.argmax(np.abs(d.qvel)))
-                return Divergence(sim.time, step, f"speed {fastest:.3g} exceeds {self.limits.max_speed:g}",
-                                  self._dof_body(dof))
-        if d.energy[1] > self.limits.max_kinetic_energy:
+            return Divergence(sim.time, step, f"speed {fastest:.3g} exceeds {limits.max_speed:g}",
+                              self._dof_body(int(np.argmax(np.abs(d.qvel)))))
+        if verdict == GUARD_ENERGY:
             return Divergence(sim.time, step, f"kinetic energy {d.energy[1]:.3g} J exceeds "
-                                              f"{self.limits.max_kinetic_energy:g} J", "the whole model")
-        strain = self.last_strain = sim.edge_strain()
-        if strain > self.limits.max_strain:
-            return Divergence(sim.time, step, f"edge strain {strain:.3g} exceeds {self.limits.max_strain:g}",
-                              self._worst_edge())
-        return None
+                                              f"{limits.max_kinetic_energy:g} J", "the whole model")
+        self.last_strain = strain
+        return Divergence(sim.time, step, f"edge strain {strain:.3g} exceeds {limits.max_strain:g}",
+                          self._worst_edge())
 
     def _dof_body(self, dof: int) -> str:
         m = self.sim.model

@@ -30,6 +30,8 @@ from .profile import ProfileTrack
 SETTLED_KINETIC_ENERGY_J = 1e-6
 SETTLED_HOLD_S = 0.05
 SETTLE_MAX_S = 1.0
+# A contact closer than this (m) counts as touching; MuJoCo reports contacts slightly before they close.
+TOUCHING_M = 1e-4
 
 
 @dataclass(frozen=True)
@@ -113,6 +115,9 @@ class Simulation:
         self._profile_start_s = 0.0     # sim s at which the profile's keyframe time 0 falls
         self.fold_target = 0.0          # fold fraction the creases' rest angles follow (0 flat, 1 folded)
         self._edge_rest = None
+        # the ground plane's height, m, and the farthest any contact is made, m (could_touch_ground)
+        self._ground_z = float(self.model.geom_pos[self.model.geom(names.GROUND).id, 2])
+        self._contact_margin = float(self.model.geom_margin.max(initial=0.0))
         # (nq,) pose that reset() starts from instead of the flat one (qpos0 is MuJoCo's reference
         # configuration, so moving it would move the reference, not the sheet)
         self.start_qpos: np.ndarray | None = None
@@ -206,10 +211,19 @@ class Simulation:
         self.reset()
         return settling
 
+    def could_touch_ground(self, geom: int) -> bool:
+        """False when geom ``geom`` is too high to be in contact with the ground now, from this step's
+        geometry: every point of it lies within its bounding radius of its centre, so it is at least
+        z - rbound above the horizontal ground plane, and MuJoCo makes no contact farther than the
+        largest geom margin, nor does a task count one farther than ``TOUCHING_M`` (the rare test that scans this step's contacts follows only then)."""
+        m, d = self.model, self.data
+        return bool(d.geom_xpos[geom, 2] - m.geom_rbound[geom] - self._ground_z
+                    < max(TOUCHING_M, self._contact_margin))
+
     def _objects_on_ground(self, ground: int, objects: np.ndarray) -> int:
         """How many of the ``objects`` (geom ids) touch the ``ground`` geom now."""
         n = self.data.ncon
-        if n == 0:
+        if n == 0 or not any(self.could_touch_ground(int(g)) for g in objects):
             return 0
         pairs = np.asarray(self.data.contact.geom[:n])
         touching = np.where(pairs[:, 0] == ground, pairs[:, 1], np.where(pairs[:, 1] == ground, pairs[:, 0], -1))

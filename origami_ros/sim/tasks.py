@@ -31,7 +31,7 @@ from ..pattern.tasks import (
 )
 from ..pattern.types import CreasePattern
 from .controllers import TOP_PANEL, BalanceController, Controller
-from .simulation import Simulation
+from .simulation import TOUCHING_M, Simulation
 
 # A thrown object counts as launched once it rises this far (m) above its start: a sphere that
 # merely rolls off the arm never does, and scores no distance.
@@ -39,8 +39,6 @@ LAUNCH_HEIGHT_M = 0.01
 # With until_decided, a throw that has not risen this long (s) after the actuation ends never will
 # (on 60 random catapult designs, 0.1 s and 0.3 s gave identical distances).
 NOT_LAUNCHED_AFTER_S = 0.1
-# A contact closer than this (m) counts as touching; MuJoCo reports contacts slightly before they close.
-TOUCHING_M = 1e-4
 
 
 class EpisodeTask:
@@ -120,11 +118,18 @@ class ObjectTask(EpisodeTask):
             raise ValueError(f"pattern '{sim.pattern.name}': a '{self.kind.name}' task needs an 'object'")
         self.start = sim.object_position(self.object)
         self.max_height = float(self.start[2])
+        self._body = sim.model.body(names.object_body(self.object)).id
         self._geom = sim.model.geom(names.object_body(self.object)).id
         self._ground = sim.model.geom(names.GROUND).id
 
     def update(self) -> None:
-        self.max_height = max(self.max_height, float(self.sim.object_position(self.object)[2]))
+        z = float(self.sim.data.xpos[self._body, 2])
+        if z > self.max_height:
+            self.max_height = z
+
+    def near_ground(self) -> bool:
+        """Whether the object could touch the ground now (``Simulation.could_touch_ground``)."""
+        return self.sim.could_touch_ground(self._geom)
 
     def touching(self) -> tuple[bool, bool]:
         """(touching the ground, touching the sheet) for the object now, from this step's contacts."""
@@ -153,11 +158,10 @@ class ThrowTask(ObjectTask):
 
     def update(self) -> None:
         super().update()
-        position = self.sim.object_position(self.object)
-        if position[2] - self.start[2] > LAUNCH_HEIGHT_M:
+        if self.sim.data.xpos[self._body, 2] - self.start[2] > LAUNCH_HEIGHT_M:
             self.launched = True
-        if self.first_ground is None and self.touching()[0]:
-            self.first_ground = position
+        if self.first_ground is None and self.near_ground() and self.touching()[0]:
+            self.first_ground = self.sim.object_position(self.object)
             # only a sphere that flew before it first touched the ground was thrown
             self.thrown = self.launched
 

@@ -1,7 +1,8 @@
 """What runs every physics step besides MuJoCo's own step, compiled (numba).
 
 ``crease_step``: the crease forces, the per-step half of ``sim.creases``. ``guard_scan``: the
-stability guard's tests (``sim.guard``) in one pass.
+stability guard's tests (``sim.guard``) in one pass. ``pwm_into``: the Dynamixel firmware's P law.
+``deepest_contact``: the penetration read-out.
 
 The fold springs and dampers act between MuJoCo steps, from Python, so each step pays for them in
 the interpreter. Written with numpy they cost 10 to 20 times MuJoCo's own step on the catapult
@@ -15,10 +16,14 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
 from numba import njit
 
 TWO_PI = 2.0 * math.pi
+# MuJoCo's constraint row types of contacts: frictionless, pyramidal, elliptic (mjtConstraint)
+CONTACT_ROW_FIRST = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_FRICTIONLESS)
+CONTACT_ROW_LAST = int(mujoco.mjtConstraint.mjCNSTR_CONTACT_ELLIPTIC)
 
 
 @njit(cache=True)
@@ -177,3 +182,69 @@ def guard_scan(qpos: np.ndarray, qvel: np.ndarray, kinetic_energy: float, edge_l
     if strain > max_strain:
         return GUARD_STRAIN, strain
     return GUARD_OK, strain
+
+
+@njit(cache=True)
+def deepest_contact(efc_type: np.ndarray, efc_pos: np.ndarray) -> float:
+    """Deepest penetration of any contact constraint row now, m (0 when none overlaps).
+
+    efc_type, efc_pos: (nefc,) MuJoCo's constraint rows; a contact row's position is its contact's
+    distance (negative: overlapping). The rows of a contact's friction directions carry its
+    distance or 0, neither of which changes the answer.
+    """
+    deepest = 0.0
+    for r in range(efc_type.shape[0]):
+        kind = efc_type[r]
+        if kind >= CONTACT_ROW_FIRST and kind <= CONTACT_ROW_LAST and -efc_pos[r] > deepest:
+            deepest = -efc_pos[r]
+    return deepest
+
+
+@njit(cache=True)
+def pwm_into(ctrl: np.ndarray, actuators: np.ndarray, duty_per_rad: np.ndarray, desired: np.ndarray,
+             qpos: np.ndarray, qpos_adr: np.ndarray) -> None:
+    """The Dynamixel firmware's P law into ``ctrl``: ctrl[actuators[j]] = clip(duty_per_rad[j] x
+    (desired[j] - qpos[qpos_adr[j]]), -1, 1), the PWM duty (``motors.dynamixel.pwm_duty``).
+    (M,) arrays; angles rad, duty_per_rad 1/rad."""
+    for j in range(actuators.shape[0]):
+        ctrl[actuators[j]] = max(min(duty_per_rad[j] * (desired[j] - qpos[qpos_adr[j]]), 1.0), -1.0)
+
+
+@njit(cache=True)
+def interp_into(out: np.ndarray, time: float, times: np.ndarray, values: np.ndarray, counts: np.ndarray) -> None:
+    """np.interp(time, times[n, :counts[n]], values[n, :counts[n]]) into out[n] for every row n, with
+    numpy's own arithmetic and edge rules (held before the first and after the last time; a row of
+    no keyframes gives 0). out: (N,); times, values: (N, K) padded rows, s and m or rad."""
+    for n in range(out.shape[0]):
+        k = counts[n]
+        if k == 0:
+            out[n] = 0.0
+            continue
+        xp, fp = times[n], values[n]
+        if k == 1 or math.isnan(time):
+            out[n] = fp[0] if k == 1 and not math.isnan(time) else time
+            continue
+        if time < xp[0]:
+            out[n] = fp[0]
+            continue
+        if time > xp[k - 1]:
+            out[n] = fp[k - 1]
+            continue
+        lo, hi = 0, k - 1  # the last j with xp[j] <= time
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if xp[mid] <= time:
+                lo = mid
+            else:
+                hi = mid
+        j = hi if xp[hi] <= time else lo
+        if j == k - 1 or xp[j] == time:
+            out[n] = fp[j]
+            continue
+        slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+        value = slope * (time - xp[j]) + fp[j]
+        if math.isnan(value):
+            value = slope * (time - xp[j + 1]) + fp[j + 1]
+            if math.isnan(value) and fp[j] == fp[j + 1]:
+                value = fp[j]
+        out[n] = value

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..pattern.types import CreasePattern, Keyframe
+from .kernels import interp_into
 
 
 @dataclass(frozen=True)
@@ -16,6 +17,9 @@ class ProfileTrack:
     keyframe holds 0 (its start pose)."""
 
     tracks: dict
+    # per tuple of control names, the padded (times (N, K), values (N, K), counts (N,)) that
+    # targets_at evaluates in one compiled call
+    _tables: dict = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def from_keyframes(cls, frames: tuple[Keyframe, ...] | list[Keyframe]) -> "ProfileTrack":
@@ -40,13 +44,21 @@ class ProfileTrack:
         return max((float(t[-1]) for t, _ in self.tracks.values()), default=0.0)
 
     def targets_at(self, time: float, control_names: tuple[str, ...]) -> np.ndarray:
-        """(N,) targets at ``time`` for the named controls."""
-        out = np.zeros(len(control_names))
-        for i, name in enumerate(control_names):
-            if name in self.tracks:
-                ts, vs = self.tracks[name]
-                out[i] = np.interp(time, ts, vs)
+        """(N,) targets at ``time`` for the named controls (``np.interp`` of each track)."""
+        out = np.empty(len(control_names))
+        interp_into(out, float(time), *self._table(control_names))
         return out
+
+    def _table(self, control_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        table = self._tables.get(control_names)
+        if table is None:
+            rows = [self.tracks.get(name, (np.zeros(0), np.zeros(0))) for name in control_names]
+            width = max((len(t) for t, _ in rows), default=0)
+            times, values = np.zeros((len(rows), width)), np.zeros((len(rows), width))
+            for n, (t, v) in enumerate(rows):
+                times[n, :len(t)], values[n, :len(v)] = t, v
+            table = self._tables[control_names] = (times, values, np.array([len(t) for t, _ in rows], dtype=np.int64))
+        return table
 
 
 def ramp_keyframes(targets: dict[str, float], speed: float, start: float = 0.0,

@@ -13,13 +13,14 @@ from ..model.mjcf import BuiltModel, build_model
 from ..model.presets import resolve
 from ..model.settings import SimSettings
 from ..motors.dynamixel import (
-    IDEAL_MODEL, RAD_S_PER_VELOCITY_UNIT, ProfileSet, keyframe_goal_writes, model_named, pwm_duty,
+    IDEAL_MODEL, RAD_S_PER_VELOCITY_UNIT, ProfileSet, keyframe_goal_writes, model_named,
     rad_s_to_profile_velocity,
 )
 from ..pattern.errors import PatternError, Problem
 from ..pattern.panels import Panel
 from ..pattern.types import FOLD_CONTROL, CreasePattern
 from .creases import CreaseForces, crease_table
+from .kernels import deepest_contact, pwm_into
 from .profile import ProfileTrack
 
 
@@ -87,7 +88,9 @@ class Simulation:
     MuJoCo actuator applies the DC motor's torque-speed line (``model.mjcf``).
     """
 
-    def __init__(self, built: BuiltModel):
+    def __init__(self, built: BuiltModel, *, settle: bool = True):
+        """settle: settle the start now if the task asks for a settled start (False: the caller may
+        call ``settle`` itself, e.g. to time it apart from the build)."""
         self.built = built
         self.pattern = built.pattern
         try:
@@ -127,7 +130,7 @@ class Simulation:
         self.creases: CreaseForces | None = CreaseForces(built, self.model, self.data, table) \
             if table.active or (scheduled and len(table.line)) else None
         self.settling: Settling | None = None
-        if self.pattern.task.settled_start:
+        if settle and self.pattern.task.settled_start:
             self.settle()
 
     @classmethod
@@ -320,8 +323,8 @@ class Simulation:
     def _drive_motors(self) -> None:
         """The firmware's P controller for every Dynamixel: ctrl = PWM duty from desired and present angle."""
         if self._dxl.size:
-            desired = self.motor_profiles.positions(self.data.time)
-            self.data.ctrl[self._dxl_act] = pwm_duty(self._dxl_gain, desired, self.data.qpos[self._dxl_qpos])
+            pwm_into(self.data.ctrl, self._dxl_act, self._dxl_gain, self.motor_profiles.positions(self.data.time),
+                     self.data.qpos, self._dxl_qpos)
 
     def apply_profile(self) -> None:
         """Set the pattern's scripted targets and fold fraction for profile time
@@ -409,7 +412,7 @@ class Simulation:
         """Deepest contact penetration now, m (0 when nothing overlaps)."""
         if self.data.ncon == 0:
             return 0.0
-        return float(max(0.0, -float(np.min(self.data.contact.dist[: self.data.ncon]))))
+        return deepest_contact(self.data.efc_type, self.data.efc_pos)
 
     def energy(self) -> float:
         """Potential plus kinetic energy, J."""

@@ -43,24 +43,32 @@ class StabilityGuard:
     def __init__(self, sim: Simulation, limits: GuardLimits | None = None):
         self.sim = sim
         self.limits = limits or GuardLimits()
-        self._counts = sim.warning_counts()  # a view: MuJoCo updates it in place
+        # views into MjData, whose arrays stay where they are for its life
+        d = sim.data
+        self._qpos, self._qvel, self._energy, self._edges = d.qpos, d.qvel, d.energy, d.flexedge_length
+        self._no_rows = (np.zeros(0, dtype=np.int32), np.zeros(0))
+        self._counts = sim.warning_counts()
         self._warned = self._counts.copy()
         # 1 / rest length of every flex edge, 1/m (none: a model without flex edges)
         self._inverse_rest = sim._inverse_rest if sim._inverse_rest is not None else np.zeros(0)
         self.last_strain = sim.edge_strain()
+        # deepest contact at the last check that passed, m (``Simulation.penetration``)
+        self.last_penetration = sim.penetration()
 
     def check(self, step: int) -> Divergence | None:
         """The Divergence the present state shows at ``step``, else None (and ``last_strain`` updated).
 
         One compiled pass tests everything (``kernels.guard_scan``); only a run that tripped pays
         for finding where."""
-        sim, d, limits = self.sim, self.sim.data, self.limits
-        verdict, strain = guard_scan(d.qpos, d.qvel, float(d.energy[1]), d.flexedge_length, self._inverse_rest,
-                                     self._counts, self._warned, limits.max_speed, limits.max_kinetic_energy,
-                                     limits.max_strain)
+        d, limits = self.sim.data, self.limits
+        rows = (d.efc_type, d.efc_pos) if d.ncon else self._no_rows
+        verdict, strain, depth = guard_scan(self._qpos, self._qvel, self._energy, self._edges, self._inverse_rest,
+                                            self._counts, self._warned, limits.max_speed,
+                                            limits.max_kinetic_energy, limits.max_strain, *rows)
         if verdict == GUARD_OK:
-            self.last_strain = strain
+            self.last_strain, self.last_penetration = strain, depth
             return None
+        sim = self.sim
         if verdict == GUARD_NON_FINITE:
             bad = np.flatnonzero(~np.isfinite(d.qvel)) if not np.all(np.isfinite(d.qvel)) else \
                 np.flatnonzero(~np.isfinite(d.qpos))

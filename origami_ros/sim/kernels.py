@@ -151,37 +151,41 @@ GUARD_OK, GUARD_NON_FINITE, GUARD_WARNING, GUARD_SPEED, GUARD_ENERGY, GUARD_STRA
 
 
 @njit(cache=True)
-def guard_scan(qpos: np.ndarray, qvel: np.ndarray, kinetic_energy: float, edge_length: np.ndarray,
+def guard_scan(qpos: np.ndarray, qvel: np.ndarray, energy: np.ndarray, edge_length: np.ndarray,
                inverse_rest: np.ndarray, warnings: np.ndarray, warned: np.ndarray, max_speed: float,
-               max_kinetic_energy: float, max_strain: float) -> tuple[int, float]:
-    """The guard's tests on the present state: (verdict, largest edge strain).
+               max_kinetic_energy: float, max_strain: float, efc_type: np.ndarray,
+               efc_pos: np.ndarray) -> tuple[int, float, float]:
+    """The guard's tests on the present state: (verdict, largest edge strain, deepest contact).
 
-    qpos (nq,), qvel (nv,): the state. kinetic_energy: J. edge_length, inverse_rest: (E,) flex edge
-    lengths, m, and 1 / their rest lengths, 1/m. warnings, warned: (mjNWARNING,) MuJoCo's warning
-    counts now and when the guard started. The strain (|l / l0 - 1|, largest) is computed only
-    when every earlier test passed (else NaN), as the guard does.
+    qpos (nq,), qvel (nv,): the state. energy: (2,) MuJoCo's potential and kinetic energy, J.
+    edge_length, inverse_rest: (E,) flex edge lengths, m, and 1 / their rest lengths, 1/m.
+    warnings, warned: (mjNWARNING,) MuJoCo's warning counts now and when the guard started.
+    efc_type, efc_pos: (nefc,) the constraint rows (``deepest_contact``). The strain (|l / l0 - 1|,
+    largest) is computed only when every earlier test passed (else NaN), as the guard does; the
+    deepest contact (m) only when all passed (else NaN).
     """
+    kinetic_energy = energy[1]
     for value in qpos:
         if not np.isfinite(value):
-            return GUARD_NON_FINITE, np.nan
+            return GUARD_NON_FINITE, np.nan, np.nan
     fastest = 0.0
     for value in qvel:
         if not np.isfinite(value):
-            return GUARD_NON_FINITE, np.nan
+            return GUARD_NON_FINITE, np.nan, np.nan
         fastest = max(fastest, abs(value))
     for w in range(warnings.shape[0]):
         if warnings[w] > warned[w]:
-            return GUARD_WARNING, np.nan
+            return GUARD_WARNING, np.nan, np.nan
     if fastest > max_speed:
-        return GUARD_SPEED, np.nan
+        return GUARD_SPEED, np.nan, np.nan
     if kinetic_energy > max_kinetic_energy:
-        return GUARD_ENERGY, np.nan
+        return GUARD_ENERGY, np.nan, np.nan
     strain = 0.0
     for e in range(edge_length.shape[0]):
         strain = max(strain, abs(edge_length[e] * inverse_rest[e] - 1.0))
     if strain > max_strain:
-        return GUARD_STRAIN, strain
-    return GUARD_OK, strain
+        return GUARD_STRAIN, strain, np.nan
+    return GUARD_OK, strain, deepest_contact(efc_type, efc_pos)
 
 
 @njit(cache=True)
@@ -248,3 +252,13 @@ def interp_into(out: np.ndarray, time: float, times: np.ndarray, values: np.ndar
             if math.isnan(value) and fp[j] == fp[j + 1]:
                 value = fp[j]
         out[n] = value
+
+
+@njit(cache=True)
+def vertical_extent(points: np.ndarray) -> float:
+    """max z - min z of (P, 3) points, m (np.ptp of the z column)."""
+    low, high = np.inf, -np.inf
+    for p in range(points.shape[0]):
+        z = points[p, 2]
+        low, high = min(low, z), max(high, z)
+    return high - low

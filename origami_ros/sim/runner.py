@@ -111,8 +111,11 @@ class Episode:
         self.divergence = self.guard.check(index)
         if self.divergence is None:
             self.task.update()
-            self.max_strain = max(self.max_strain, self.guard.last_strain)
-            self.max_penetration = max(self.max_penetration, sim.penetration())
+            guard = self.guard
+            if guard.last_strain > self.max_strain:
+                self.max_strain = guard.last_strain
+            if guard.last_penetration > self.max_penetration:
+                self.max_penetration = guard.last_penetration
             if self.record_every and index % self.record_every == 0:
                 for name, rows in self.trajectory.items():
                     rows.append((sim.time, *sim.object_position(name)))

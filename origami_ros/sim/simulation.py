@@ -114,6 +114,7 @@ class Simulation:
         self._dof_adr = np.array([self.model.jnt_dofadr[self.model.joint(c.joint).id] for c in controls], dtype=int)
         self._home = np.array([self.data.qpos[a] for a in self._qpos_adr])
         self.track = ProfileTrack.from_pattern(self.pattern)
+        self._fold_scheduled = FOLD_CONTROL in self.track.tracks
         self._init_motors()
         self._profile_start_s = 0.0     # sim s at which the profile's keyframe time 0 falls
         self.fold_target = 0.0          # fold fraction the creases' rest angles follow (0 flat, 1 folded)
@@ -126,9 +127,8 @@ class Simulation:
         self.start_qpos: np.ndarray | None = None
         self.reset()
         table = crease_table(built)
-        scheduled = FOLD_CONTROL in self.track.tracks
         self.creases: CreaseForces | None = CreaseForces(built, self.model, self.data, table) \
-            if table.active or (scheduled and len(table.line)) else None
+            if table.active or (self._fold_scheduled and len(table.line)) else None
         self.settling: Settling | None = None
         if settle and self.pattern.task.settled_start:
             self.settle()
@@ -331,15 +331,18 @@ class Simulation:
         ``time - profile_start_s`` (s); a Dynamixel gets each goal write whose keyframe time has come,
         stamped with that time."""
         if self.track:
-            at = self.time - self._profile_start_s
-            self.data.ctrl[self._direct_act] = self.track.targets_at(at, self._direct_names)
+            at = self.data.time - self._profile_start_s
+            if self._direct_names:
+                self.data.ctrl[self._direct_act] = self.track.targets_at(at, self._direct_names)
             writes = self._goal_writes
             # 1e-9 s: a keyframe time that the step count reaches only up to float round-off
             while self._next_write < len(writes) and writes[self._next_write][0] <= at + 1e-9:
                 t, j, goal, speed = writes[self._next_write]
                 self._write_goal(j, goal, speed, self._profile_start_s + t)
                 self._next_write += 1
-            self.fold_target = float(self.track.targets_at(at, (FOLD_CONTROL,))[0])
+            # without a fold schedule the fold fraction is 0 throughout (reset set it)
+            if self._fold_scheduled:
+                self.fold_target = float(self.track.targets_at(at, (FOLD_CONTROL,))[0])
 
     def step(self, n: int = 1, *, follow_profile: bool = False) -> None:
         """Advance ``n`` steps; ``follow_profile`` plays the profile first at each, else every

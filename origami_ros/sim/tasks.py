@@ -31,6 +31,7 @@ from ..pattern.tasks import (
 )
 from ..pattern.types import CreasePattern
 from .controllers import TOP_PANEL, BalanceController, Controller
+from .kernels import vertical_extent
 from .simulation import TOUCHING_M, Simulation
 
 # A thrown object counts as launched once it rises this far (m) above its start: a sphere that
@@ -85,11 +86,14 @@ class FoldTask(EpisodeTask):
 
     def __init__(self, sim: Simulation):
         super().__init__(sim)
-        self.start_extent = float(np.ptp(sim.flex_vertices()[:, 2]))
+        self._vertices = sim.data.flexvert_xpos  # a view: (V, 3), updated by every step
+        self.start_extent = vertical_extent(self._vertices)
         self.max_extent = self.start_extent
 
     def update(self) -> None:
-        self.max_extent = max(self.max_extent, float(np.ptp(self.sim.flex_vertices()[:, 2])))
+        extent = vertical_extent(self._vertices)
+        if extent > self.max_extent:
+            self.max_extent = extent
 
     def metrics(self) -> FoldMetrics:
         return FoldMetrics(height_gain_m=self.max_extent - self.start_extent)

@@ -78,7 +78,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from ..optimize.objective import evaluate
 
     # the very call the sweep makes for each design (optimize.sweep), so the numbers are the same
-    result = evaluate(**args.design, preset=args.preset, fold_set=args.fold_set)
+    result = evaluate(**args.design, preset=args.preset, fold_set=args.fold_set, all_effects=args.all_effects)
     if args.json:
         print(json.dumps({k: _jsonable(v) for k, v in result.to_dict().items()}))
         return 0
@@ -186,6 +186,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="every design parameter once: fold_angle_deg (theta, deg) and arm_length_m (l, m)")
     p.add_argument("--preset", type=_preset, default=DEFAULT_PRESET, help="accuracy preset (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print the evaluation as one JSON object")
+    p.add_argument("--all-effects", action="store_true",
+                   help="build every effect and simulate the whole flight instead of its closed form")
     fold_set(p)
     p.set_defaults(func=cmd_evaluate)
 

@@ -133,13 +133,15 @@ def score_throw(design: Mapping[str, float], report, preset: str, wall_time_s: f
 
 
 def evaluate(fold_angle_deg: float, arm_length_m: float, preset: str = DEFAULT_PRESET,
-             fold_set: str = DEFAULT_FOLD_SET) -> Evaluation:
+             fold_set: str = DEFAULT_FOLD_SET, all_effects: bool = False) -> Evaluation:
     """Simulate the catapult design (theta deg, l m) at accuracy ``preset``, its folds at
-    ``fold_set``, and score the throw."""
+    ``fold_set``, and score the throw. all_effects: build every effect and simulate the whole
+    flight (no closed-form flight), for comparison."""
     # imported here so a worker pays for mujoco only once it evaluates something
     from ..designs import catapult
     from ..pattern.errors import PatternError
     from ..sim import Simulation, run_episode
+    from ..model.mjcf import build_model
     from ..model.presets import PRESET_NAMES, resolve
 
     theta, length = float(fold_angle_deg), float(arm_length_m)
@@ -156,7 +158,7 @@ def evaluate(fold_angle_deg: float, arm_length_m: float, preset: str = DEFAULT_P
     chosen = resolve(None, preset)
     try:
         pattern = catapult(theta, length, fold_set=fold_set)
-        sim = Simulation.from_pattern(pattern, chosen.settings, chosen.refinement)
+        sim = Simulation(build_model(pattern, chosen.settings, chosen.refinement, all_effects=all_effects))
     except PatternError as error:
         return failure(f"pattern: {error}")
     except Exception as error:  # noqa: BLE001 - a design the model builder or MuJoCo rejects scores nothing
@@ -180,6 +182,7 @@ class CatapultObjective:
 
     preset: str = DEFAULT_PRESET
     fold_set: str = DEFAULT_FOLD_SET
+    all_effects: bool = False
 
     def __post_init__(self) -> None:
         from ..model.presets import PRESET_NAMES
@@ -190,7 +193,7 @@ class CatapultObjective:
             raise ValueError(f"objective: unknown fold set '{self.fold_set}'; known: {', '.join(FOLD_SETS)}")
 
     def __call__(self, x) -> tuple[float, dict]:
-        return self.outcome(evaluate(float(x[0]), float(x[1]), self.preset, self.fold_set))
+        return self.outcome(evaluate(float(x[0]), float(x[1]), self.preset, self.fold_set, self.all_effects))
 
     def outcome(self, result: Evaluation) -> tuple[float, dict]:
         """(score, info) of an Evaluation, however it was obtained (here or on a sim node)."""

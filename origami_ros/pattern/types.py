@@ -179,12 +179,16 @@ class Effects:
     contacts: which pairs may touch (names from CONTACT_PAIRS); None infers them from the scene:
     the sheet and the ground always, objects with the sheet and the ground when there are
     objects, objects with each other when there are several, the sheet with itself never.
+    The other fields are the flags of ``EFFECT_FLAGS``.
     """
 
     contacts: frozenset[str] | None = None
     gravity: bool = True
     friction: bool = True
     bending: bool = True
+    # a thrown object's flight, once nothing can reach it, in closed form (``sim.flight``) in
+    # runs that stop once the throw is decided; False simulates it step by step
+    closed_form_flight: bool = True
 
     def contact_pairs(self, object_count: int) -> frozenset[str]:
         if self.contacts is not None:
@@ -197,7 +201,10 @@ class Effects:
         return frozenset(pairs)
 
 
-ALL_EFFECTS = Effects(contacts=frozenset(CONTACT_PAIRS))
+# the true/false effects a file may switch off, in file order
+EFFECT_FLAGS: tuple[str, ...] = ("gravity", "friction", "bending", "closed_form_flight")
+# every effect simulated: every contact pair, and the flight step by step
+ALL_EFFECTS = Effects(contacts=frozenset(CONTACT_PAIRS), closed_form_flight=False)
 
 
 @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from .simulation_section import ground_height, read_simulation
 from .types import (
     AXES,
     CONTACT_PAIRS,
+    EFFECT_FLAGS,
     Actuator,
     CreaseDefaults,
     Effects,
@@ -60,7 +61,7 @@ _MOTOR_KEYS = {"name", "pivot", "axis", "carries", "range_deg", "kp", "kv", "hor
 _OBJECT_KEYS = {"name", "shape", "size", "mass", "position", "quaternion", "friction", "free"}
 _KEYFRAME_KEYS = {"t", "targets"}
 _TASK_KEYS = {"kind", "object", "seconds", "settled_start"}
-_EFFECT_KEYS = {"contacts", "gravity", "friction", "bending"}
+_EFFECT_KEYS = {"contacts", *EFFECT_FLAGS}
 # floats YAML 1.2 reads as numbers but PyYAML's YAML 1.1 resolver leaves as strings (1e9, 3.0e9)
 _YAML11_FLOAT_MISSED = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
 
@@ -443,7 +444,7 @@ def pattern_from_dict(data: Any, source: str | None = None, *, check: bool = Tru
         contacts = frozenset(r.text(c, f"effects.contacts[{j}]", CONTACT_PAIRS)
                              for j, c in enumerate(r.sequence(ef["contacts"], "effects.contacts")))
     flags = {}
-    for key in ("gravity", "friction", "bending"):
+    for key in EFFECT_FLAGS:
         value = ef.get(key, True)
         if not isinstance(value, bool):
             r.fail(f"effects.{key}", f"expected true or false, got {value!r}")
@@ -739,7 +740,7 @@ def pattern_to_dict(pattern: CreasePattern) -> dict:
         eff: dict[str, Any] = {}
         if pattern.effects.contacts is not None:
             eff["contacts"] = [c for c in CONTACT_PAIRS if c in pattern.effects.contacts]
-        for key in ("gravity", "friction", "bending"):
+        for key in EFFECT_FLAGS:
             if not getattr(pattern.effects, key):
                 eff[key] = False
         out["effects"] = eff

@@ -9,9 +9,10 @@ from typing import Callable
 import numpy as np
 
 from ..pattern.tasks import TaskMetrics
+from .flight import CHECK_EVERY_STEPS, Flight, FlightShortcut
 from .guard import Divergence, GuardLimits, StabilityGuard
 from .simulation import Settling, Simulation
-from .tasks import EpisodeTask, task_for
+from .tasks import EpisodeTask, ThrowTask, task_for
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class RunReport:
     dataclass, SI units; None when the run diverged).
     trajectory: {object: (S, 4) rows of (t, x, y, z)} when recorded.
     settling: how the start settled before the profile (None when the task starts as built).
+    flight: the thrown object's flight handed over to the closed form (None: simulated throughout).
     """
 
     pattern: str
@@ -41,6 +43,7 @@ class RunReport:
     warnings: dict
     trajectory: dict = field(default_factory=dict)
     settling: Settling | None = None
+    flight: Flight | None = None
 
     def metric_values(self) -> dict:
         """The task's read-outs by field name (JSON-ready); empty when the run diverged."""
@@ -55,6 +58,7 @@ class RunReport:
             f"largest edge strain {100 * self.max_edge_strain:.3f} %",
             f"deepest penetration {1000 * self.max_penetration_m:.3f} mm",
             "settled start      " + ("as built" if self.settling is None else self.settling.describe()),
+            "flight             " + ("simulated" if self.flight is None else self.flight.describe()),
             "mujoco warnings    " + (", ".join(f"{name} x {count}" for name, count in self.warnings.items())
                                      if self.warnings else "none"),
         ]
@@ -75,7 +79,11 @@ class Episode:
     """
 
     def __init__(self, sim: Simulation, *, follow_profile: bool = True, limits: GuardLimits | None = None,
-                 record_every: int = 0, controller: Callable[[Simulation], None] | None = None):
+                 record_every: int = 0, controller: Callable[[Simulation], None] | None = None,
+                 closed_form_flight_steps: int = 0):
+        """closed_form_flight_steps: hand a thrown object's flight to the closed form
+        (``sim.flight``) where the scene allows it, for an episode of this many steps in all
+        (0: simulate every flight)."""
         self.sim = sim
         self.follow_profile = follow_profile
         self.controller = controller
@@ -89,6 +97,17 @@ class Episode:
         self.max_penetration = sim.penetration()
         self.trajectory: dict[str, list] = {o.name: [] for o in sim.pattern.objects} if record_every else {}
         self.wall_time_s = 0.0
+        self.total_steps = closed_form_flight_steps
+        self.flight: Flight | None = None
+        self._shortcut: FlightShortcut | None = None
+        if closed_form_flight_steps and isinstance(self.task, ThrowTask) and not record_every:
+            shortcut = FlightShortcut(sim, self.task.object, self.guard.limits.max_strain)
+            self._shortcut = shortcut if shortcut.eligible else None
+
+    @property
+    def finished(self) -> bool:
+        """Whether nothing is left to simulate: the flight went to the closed form."""
+        return self.flight is not None
 
     @property
     def stable(self) -> bool:
@@ -119,8 +138,26 @@ class Episode:
             if self.record_every and index % self.record_every == 0:
                 for name, rows in self.trajectory.items():
                     rows.append((sim.time, *sim.object_position(name)))
+            if self._shortcut is not None and index % CHECK_EVERY_STEPS == 0:
+                self._hand_over_flight()
         self.wall_time_s += wallclock.perf_counter() - start
         return self.divergence is None
+
+    def _hand_over_flight(self) -> None:
+        """Give the thrown object's flight to the closed form if it is launched, not yet down, and
+        out of everything's reach for the rest of it: the task then reads what the flight gives."""
+        task = self.task
+        if not task.launched or task.first_ground is not None:
+            return
+        handed = self._shortcut.try_hand_over(self.total_steps - self.steps)
+        if handed is None:
+            return
+        flight, _ = handed
+        task.max_height = max(task.max_height, flight.peak_height_m)
+        if flight.landing is not None:
+            task.first_ground = flight.landing
+            task.thrown = task.launched
+        self.flight = flight
 
     def report(self) -> RunReport:
         sim, wall = self.sim, self.wall_time_s
@@ -130,11 +167,18 @@ class Episode:
             real_time_factor=sim.time / wall if wall > 0 else float("inf"),
             stable=self.stable, divergence=self.divergence, max_edge_strain=self.max_strain,
             max_penetration_m=self.max_penetration,
-            objects={o.name: sim.object_position(o.name) for o in sim.pattern.objects},
+            objects=self._final_positions(),
             metrics=self.task.metrics() if self.stable else None, warnings=sim.warnings(),
             trajectory={k: np.array(v) for k, v in self.trajectory.items()},
-            settling=sim.settling,
+            settling=sim.settling, flight=self.flight,
         )
+
+    def _final_positions(self) -> dict[str, np.ndarray]:
+        """Each object's position at the end: where the closed-form flight landed the thrown one."""
+        out = {o.name: self.sim.object_position(o.name) for o in self.sim.pattern.objects}
+        if self.flight is not None and self.flight.landing is not None:
+            out[self.task.object] = np.array(self.flight.landing)
+        return out
 
 
 def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile: bool = True,
@@ -148,13 +192,18 @@ def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile
     (closed-loop control, e.g. the balancer). record_every: keep object positions every N steps.
     on_step: called after each step (rendering). A divergence stops the run and is reported.
     until_decided: stop as soon as the task's metric is settled (a thrown sphere has landed),
-    which is what sweeps and the optimizer want; stability tests run the full length.
+    which is what sweeps and the optimizer want; stability tests run the full length. Such a run
+    also hands a thrown object's flight to the closed form once nothing can reach it (the
+    ``closed_form_flight`` effect; the report's ``flight`` says when), unless it renders
+    (``on_step``) or records trajectories.
     """
     seconds = float(seconds if seconds is not None else sim.pattern.task.seconds)
+    steps = int(round(seconds / sim.model.opt.timestep))
+    flight = steps if until_decided and on_step is None and sim.built.effects.closed_form_flight else 0
     episode = Episode(sim, follow_profile=follow_profile, limits=limits, record_every=record_every,
-                      controller=controller)
-    for _ in range(int(round(seconds / sim.model.opt.timestep))):
-        if not episode.step() or (until_decided and episode.task.decided()):
+                      controller=controller, closed_form_flight_steps=flight)
+    for _ in range(steps):
+        if not episode.step() or (until_decided and (episode.task.decided() or episode.finished)):
             break
         if on_step is not None:
             on_step(sim)

@@ -405,6 +405,10 @@ class Simulation:
                                  self.model.body(names.object_body(name)).id, vel, 0)
         return vel[3:]
 
+    def rest_edge_lengths(self) -> np.ndarray:
+        """(E,) every flex edge's length in the pose as built, m (what strains are measured against)."""
+        return np.array(self._edge_rest)
+
     def edge_strain(self) -> float:
         """Largest |l / l0 - 1| over all flex edges (dimensionless)."""
         if self._edge_rest is None or self._edge_rest.size == 0:

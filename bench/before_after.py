@@ -1,0 +1,64 @@
+"""The catapult study's wall time on this checkout against an earlier revision, back to back.
+
+Checks the earlier revision out into a temporary git worktree, then runs the same ``origami``
+command (a sweep of a grid, or CMA-ES runs) with each code base in turn, alternating ``--repeats``
+times so that load from other work falls on both alike, each into a fresh result folder, and prints
+the wall times and their ratio. Both run in this Python environment (the earlier code is put first
+on PYTHONPATH), so only the code differs.
+
+    MUJOCO_GL=egl .venv/bin/python bench/before_after.py --before REV sweep --grid 12x10 --workers 2
+    MUJOCO_GL=egl .venv/bin/python bench/before_after.py --before REV optimize --runs 3 --generations 20 --workers 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def timed(source: Path, command: list[str], out: Path) -> float:
+    """Wall s of ``origami COMMAND --out OUT`` run from the code at ``source``."""
+    env = dict(os.environ, PYTHONPATH=str(source), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "origami_ros.cli", *command, "--out", str(out)], env=env, check=True,
+                   cwd=source, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", required=True, help="the earlier git revision")
+    parser.add_argument("--repeats", type=int, default=1, help="alternating runs of each (default 1)")
+    parser.add_argument("command", nargs=argparse.REMAINDER, help="the origami subcommand and its options")
+    args = parser.parse_args()
+    if not args.command:
+        parser.error("give the origami subcommand to time, e.g. sweep --grid 12x10 --workers 2")
+    with tempfile.TemporaryDirectory() as tmp:
+        before = Path(tmp) / "before"
+        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(before), args.before],
+                       check=True)
+        try:
+            times: dict[str, list[float]] = {"before": [], "after": []}
+            for k in range(args.repeats):
+                for label, source in (("before", before), ("after", REPO)):
+                    wall = timed(source, args.command, Path(tmp) / f"{label}{k}")
+                    times[label].append(wall)
+                    print(f"{label:<7} run {k + 1}: {wall:8.1f} s", flush=True)
+        finally:
+            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(before)], check=False)
+    b, a = statistics.median(times["before"]), statistics.median(times["after"])
+    print(f"\norigami {' '.join(args.command)}\nbefore ({args.before}) {b:.1f} s, after {a:.1f} s: "
+          f"{b / a:.2f} x faster (median of {args.repeats}; load average {os.getloadavg()[0]:.2f})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -34,6 +34,7 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- rosdep installs these three with pip (their keys are pip keys on Debian and Ubuntu) -->
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-triangle-pip</exec_depend>

@@ -144,7 +144,7 @@ ROSDEP_KEYS: dict[str, str | None] = {
     "mpl_toolkits": "python3-matplotlib", "imageio": "python3-imageio", "PIL": "python3-pil",
     "tqdm": "python3-tqdm", "mujoco": "python3-mujoco-pip", "triangle": "python3-triangle-pip",
     "gymnasium": "python3-gymnasium-pip", "dynamixel_sdk": "dynamixel_sdk", "serial": "python3-serial",
-    "cma": None, "numba": "python3-numba",
+    "cma": None, "numba": "python3-numba", "scipy": "python3-scipy",
     # tests
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis", "setuptools": "python3-setuptools",
     "playwright": None,

@@ -16,6 +16,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import nnls
 
 from ..mesh.triangulate import Refinement, SheetMesh, mesh_pattern
 from ..motors.dynamixel import IDEAL_MODEL, model_named
@@ -125,30 +126,7 @@ def panel_masses(flat: np.ndarray, triangles: np.ndarray, density: float) -> np.
     weights = np.array([1e3, 1e3, 1e3, 1.0, 1.0, 1.0])[:, None]
     system = np.vstack([weights * rows / total, 1e-6 * np.eye(count) / total])
     goal = np.concatenate([weights[:, 0] * (want - rows @ floor) / total, 1e-6 * (base - floor) / total])
-    return floor + _non_negative_least_squares(system, goal)
-
-
-def _non_negative_least_squares(a: np.ndarray, b: np.ndarray, iterations: int = 200) -> np.ndarray:
-    """argmin ||a x - b|| over x >= 0 (Lawson and Hanson's active-set method). a: (M, N)."""
-    n = a.shape[1]
-    x = np.zeros(n)
-    passive = np.zeros(n, dtype=bool)
-    for _ in range(iterations):
-        gradient = a.T @ (b - a @ x)
-        if passive.all() or np.max(np.where(passive, -np.inf, gradient)) <= 1e-14 * np.abs(gradient).max(initial=1.0):
-            break
-        passive[np.argmax(np.where(passive, -np.inf, gradient))] = True
-        while True:
-            trial = np.zeros(n)
-            trial[passive] = np.linalg.lstsq(a[:, passive], b, rcond=None)[0]
-            if np.all(trial[passive] > 0):
-                x = trial
-                break
-            blocking = passive & (trial <= 0)
-            step = np.min(x[blocking] / np.maximum(x[blocking] - trial[blocking], 1e-300))
-            x = x + step * (trial - x)
-            passive &= x > 1e-300
-    return x
+    return floor + nnls(system, goal)[0]
 
 
 def lumped_masses(pattern: CreasePattern, mesh: SheetMesh) -> np.ndarray:

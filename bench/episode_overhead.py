@@ -8,8 +8,9 @@ measured on the same steps in the same run:
 - MuJoCo's share of it: the time inside ``mj_step`` in that loop, on the same states: what the
   model would cost if its crease forces and motors ran inside MuJoCo.
 
-Goal: the episode within 1.15 x the physics floor. Each design is timed episode first, then its
-two floors, so load from other work on the machine falls on all three alike.
+Goal: the episode within 1.15 x the physics floor. Times are this process's CPU time
+(``time.process_time``), so other work on the machine does not count; each design is timed
+episode first, then its floors.
 
     MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0]
 """
@@ -39,28 +40,32 @@ from origami_ros.sim.controllers import controller_for  # noqa: E402
 GOAL = 1.15
 
 
+CLOCK = time.process_time
+
+
 def timed_episode(make_pattern, until_decided: bool) -> tuple[float, float, int, int, Simulation]:
-    """(episode wall s, of which building s, settling steps, episode steps, the Simulation)."""
-    start = time.perf_counter()
+    """(episode CPU s, of which building s, settling steps, episode steps, the Simulation)."""
+    start = CLOCK()
     pattern = make_pattern()
     built = build_model(pattern)
     sim = Simulation(built, settle=False)
-    build_s = time.perf_counter() - start
+    build_s = CLOCK() - start
     if pattern.task.settled_start:
         sim.settle()
     report = run_episode(sim, until_decided=until_decided, controller=controller_for(pattern))
-    wall = time.perf_counter() - start
+    wall = CLOCK() - start
     settle_steps = 0 if sim.settling is None else int(round(sim.settling.seconds / sim.model.opt.timestep))
     return wall, build_s, settle_steps, report.steps, sim
 
 
-def floors(sim: Simulation, steps: int) -> tuple[float, float]:
-    """(wall s of ``steps`` bare physics steps from the start pose, of which inside mj_step s)."""
+def floor_loop(sim: Simulation, steps: int, time_mj_step: bool) -> float:
+    """CPU s of ``steps`` bare physics steps from the start pose; with time_mj_step, only the time
+    inside mj_step (the clock read around each call then lands outside what is summed)."""
     sim.reset()
     controller = controller_for(sim.pattern)
+    m, d = sim.model, sim.data
     inside = 0.0
-    clock = time.perf_counter
-    start = clock()
+    start = CLOCK()
     for _ in range(steps):
         sim.apply_profile()
         if controller is not None:
@@ -68,10 +73,18 @@ def floors(sim: Simulation, steps: int) -> tuple[float, float]:
         sim._drive_motors()
         if sim.creases is not None:
             sim.creases.apply(sim.fold_target)
-        before = clock()
-        mujoco.mj_step(sim.model, sim.data)
-        inside += clock() - before
-    return clock() - start, inside
+        if time_mj_step:
+            before = CLOCK()
+            mujoco.mj_step(m, d)
+            inside += CLOCK() - before
+        else:
+            mujoco.mj_step(m, d)
+    return inside if time_mj_step else CLOCK() - start
+
+
+def floors(sim: Simulation, steps: int) -> tuple[float, float]:
+    """(CPU s of the bare physics loop, of which inside mj_step s)."""
+    return floor_loop(sim, steps, False), floor_loop(sim, steps, True)
 
 
 def measure(make_pattern, until_decided: bool) -> dict:

@@ -47,6 +47,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike
 
 _RPM = 2.0 * math.pi / 60.0                  # rad/s per rev/min
@@ -250,6 +251,16 @@ class Profile:
         return self._evaluate(tau, True)
 
 
+@njit(cache=True)
+def _quadratic_into(out: np.ndarray, t: float, start: np.ndarray, c0: np.ndarray, c1: np.ndarray,
+                    c2: np.ndarray) -> None:
+    """out = c0 + (c1 + c2 u) u with u = t - start, elementwise over (M,): numpy's arithmetic, without
+    its five calls' overhead on two motors."""
+    for i in range(out.shape[0]):
+        u = t - start[i]
+        out[i] = c0[i] + (c1[i] + c2[i] * u) * u
+
+
 class ProfileSet:
     """The profiles of M motors at once, for a per-step hook: ``write`` one, ``positions(t)`` all.
 
@@ -269,6 +280,7 @@ class ProfileSet:
         self._end = np.full(m, math.inf)        # s: ... and its end
         self._c0, self._c1, self._c2 = angles.copy(), np.zeros(m), np.zeros(m)
         self._next_change = math.inf            # s: the earliest piece end over all motors
+        self._desired = np.zeros(m)             # rad: what ``positions`` returns while moving
         self._holding = True                    # every motor on its last piece
 
     def write(self, i: int, t: float, start: float, goal: float, velocity: float, acceleration: float) -> None:
@@ -296,14 +308,14 @@ class ProfileSet:
         self._update_schedule()
 
     def positions(self, t: float) -> np.ndarray:
-        """(M,) desired angles at time ``t`` (s, not before the last writes), rad; read-only (while
-        every motor holds it is the goals array itself)."""
+        """(M,) desired angles at time ``t`` (s, not before the last writes), rad; read-only, and
+        overwritten by the next call (while every motor holds it is the goals array itself)."""
         if t >= self._next_change:
             self._advance(t)
         if self._holding:
             return self.goal
-        u = t - self._start
-        return self._c0 + (self._c1 + self._c2 * u) * u
+        _quadratic_into(self._desired, t, self._start, self._c0, self._c1, self._c2)
+        return self._desired
 
 
 # -- the horn ------------------------------------------------------------------------------------------

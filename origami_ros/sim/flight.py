@@ -227,6 +227,11 @@ class FlightShortcut:
         return [min(balls, key=lambda ball: ball[3])]
 
     # --- the hand-over ------------------------------------------------------------------------
+    def _inside_a_ball(self, x: np.ndarray) -> bool:
+        """Whether centre ``x`` (3,) is inside a reach ball now (the path would start there)."""
+        balls = self._balls
+        return bool(len(balls)) and bool(np.any(((balls[:, :3] - x) ** 2).sum(axis=1) <= balls[:, 3] ** 2))
+
     def touching_anything(self) -> bool:
         """Whether any contact MuJoCo made this step involves the object (at any distance)."""
         d = self.sim.data
@@ -239,10 +244,12 @@ class FlightShortcut:
         """The flight from the present state if nothing can reach the object along it, with its
         (S, 3) path (the centre at each remaining step up to the landing), else None.
         steps_left: physics steps the episode has left."""
-        if not self.eligible or steps_left <= 0 or self.touching_anything():
+        if not self.eligible or steps_left <= 0:
             return None
         m, d = self.sim.model, self.sim.data
         x0 = np.array(d.qpos[self._qpos:self._qpos + 3])
+        if self._inside_a_ball(x0) or self.touching_anything():
+            return None
         v0 = np.array(d.qvel[self._dof:self._dof + 3])
         landing_step, path, clear = _path(x0, v0, np.array(m.opt.gravity), float(m.opt.timestep), int(steps_left),
                                           self._low, self._balls)

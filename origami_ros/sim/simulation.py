@@ -214,14 +214,17 @@ class Simulation:
         self.reset()
         return settling
 
+    def ground_reach_z(self, geom: int) -> float:
+        """The height, m, above which geom ``geom``'s centre cannot be in contact with the ground:
+        every point of it lies within its bounding radius of its centre, so it is at least z - rbound
+        above the horizontal ground plane, and MuJoCo makes no contact farther than the largest geom
+        margin, nor does a task count one farther than ``TOUCHING_M``."""
+        return self._ground_z + float(self.model.geom_rbound[geom]) + max(TOUCHING_M, self._contact_margin)
+
     def could_touch_ground(self, geom: int) -> bool:
-        """False when geom ``geom`` is too high to be in contact with the ground now, from this step's
-        geometry: every point of it lies within its bounding radius of its centre, so it is at least
-        z - rbound above the horizontal ground plane, and MuJoCo makes no contact farther than the
-        largest geom margin, nor does a task count one farther than ``TOUCHING_M`` (the rare test that scans this step's contacts follows only then)."""
-        m, d = self.model, self.data
-        return bool(d.geom_xpos[geom, 2] - m.geom_rbound[geom] - self._ground_z
-                    < max(TOUCHING_M, self._contact_margin))
+        """False when geom ``geom`` is too high to be in contact with the ground now (``ground_reach_z``),
+        from this step's geometry; the rare test that scans this step's contacts follows only then."""
+        return bool(self.data.geom_xpos[geom, 2] < self.ground_reach_z(geom))
 
     def _objects_on_ground(self, ground: int, objects: np.ndarray) -> int:
         """How many of the ``objects`` (geom ids) touch the ``ground`` geom now."""

@@ -125,15 +125,19 @@ class ObjectTask(EpisodeTask):
         self._body = sim.model.body(names.object_body(self.object)).id
         self._geom = sim.model.geom(names.object_body(self.object)).id
         self._ground = sim.model.geom(names.GROUND).id
+        # views into MjData (they stay put) and the height above which it cannot touch the ground:
+        # the per-step read-outs take no lookups
+        self._xpos, self._geom_xpos = sim.data.xpos, sim.data.geom_xpos
+        self._ground_reach_z = sim.ground_reach_z(self._geom)
 
     def update(self) -> None:
-        z = float(self.sim.data.xpos[self._body, 2])
+        z = float(self._xpos[self._body, 2])
         if z > self.max_height:
             self.max_height = z
 
     def near_ground(self) -> bool:
-        """Whether the object could touch the ground now (``Simulation.could_touch_ground``)."""
-        return self.sim.could_touch_ground(self._geom)
+        """Whether the object could touch the ground now (``Simulation.ground_reach_z``)."""
+        return bool(self._geom_xpos[self._geom, 2] < self._ground_reach_z)
 
     def touching(self) -> tuple[bool, bool]:
         """(touching the ground, touching the sheet) for the object now, from this step's contacts."""
@@ -162,7 +166,7 @@ class ThrowTask(ObjectTask):
 
     def update(self) -> None:
         super().update()
-        if self.sim.data.xpos[self._body, 2] - self.start[2] > LAUNCH_HEIGHT_M:
+        if not self.launched and self.max_height - self.start[2] > LAUNCH_HEIGHT_M:
             self.launched = True
         if self.first_ground is None and self.near_ground() and self.touching()[0]:
             self.first_ground = self.sim.object_position(self.object)

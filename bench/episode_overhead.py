@@ -10,7 +10,7 @@ measured on the same steps in the same run:
 
 Goal: the episode within 1.15 x the physics floor. Times are this process's CPU time
 (``time.process_time``), so other work on the machine does not count; each design is timed
-episode first, then its floors.
+episode first, then its floors, ``--repeats`` times, and the fastest of each is kept.
 
     MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0]
 """
@@ -87,10 +87,15 @@ def floors(sim: Simulation, steps: int) -> tuple[float, float]:
     return floor_loop(sim, steps, False), floor_loop(sim, steps, True)
 
 
-def measure(make_pattern, until_decided: bool) -> dict:
-    wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
-    total = settle_steps + steps
-    physics, inside = floors(sim, total)
+def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
+    """The fastest of ``repeats`` interleaved timings of the episode and of its floors."""
+    runs = []
+    for _ in range(repeats):
+        wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
+        total = settle_steps + steps
+        physics, inside = floors(sim, total)
+        runs.append((wall, build, physics, inside))
+    wall, build, physics, inside = (min(column) for column in zip(*runs))
     return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside}
 
 
@@ -111,6 +116,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=40, help="random catapult designs (default 40)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3, help="timings of each, the fastest kept (default 3)")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cpus visible, load average {os.getloadavg()[0]:.2f}; goal: episode <= {GOAL} x the "
           "physics floor\n")
@@ -120,13 +126,13 @@ def main() -> int:
     rng = np.random.default_rng(args.seed)
     (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
     designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
-    measure(lambda: catapult(*designs[0]), True)  # compiled kernels loaded, caches warm
-    runs = [measure(lambda d=d: catapult(*d), True) for d in designs]
+    measure(lambda: catapult(*designs[0]), True, 1)  # compiled kernels loaded, caches warm
+    runs = [measure(lambda d=d: catapult(*d), True, args.repeats) for d in designs]
     print(row(f"catapult x {args.designs}", runs), flush=True)
     for path in sorted(patterns_dir().glob("*.yaml")):
         pattern = load_pattern(path)
         until = pattern.task.kind == "throw"
-        print(row(path.stem, [measure(lambda p=pattern: p, until) for _ in range(3)]), flush=True)
+        print(row(path.stem, [measure(lambda p=pattern: p, until, args.repeats)]), flush=True)
     print("\n/physics: the episode (build included) over the bare physics loop of the same steps; no build: the "
           "same without the build;\n/mj_step: the episode over the time inside mj_step; phys/mj: the physics floor "
           "over it (the crease forces, motors and profile on top of MuJoCo's step);\nus/step: the physics floor "

@@ -202,8 +202,9 @@ def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile
     flight = steps if until_decided and on_step is None and sim.built.effects.closed_form_flight else 0
     episode = Episode(sim, follow_profile=follow_profile, limits=limits, record_every=record_every,
                       controller=controller, closed_form_flight_steps=flight)
+    step, decided = episode.step, episode.task.decided
     for _ in range(steps):
-        if not episode.step() or (until_decided and (episode.task.decided() or episode.finished)):
+        if not step() or (until_decided and (decided() or episode.finished)):
             break
         if on_step is not None:
             on_step(sim)

@@ -196,12 +196,17 @@ class Simulation:
         ground = self.model.geom(names.GROUND).id
         objects = np.array([self.model.geom(names.object_body(o.name)).id for o in self.pattern.objects], dtype=int)
         grounded_at_start = self._objects_on_ground(ground, objects)
+        # the lowest any object is (its centre less its reach of the ground); only below 0 can one
+        # touch the ground, and only then are this step's contacts scanned
+        reach = np.array([self.ground_reach_z(int(g)) for g in objects])
+        centres, energy, step = self.data.geom_xpos, self.data.energy, self.step
         quiet, steps, fell = 0, 0, False
         while steps * step_s < max_seconds and quiet < hold_steps:
-            self.step()
+            step()
             steps += 1
-            quiet = quiet + 1 if float(self.data.energy[1]) < SETTLED_KINETIC_ENERGY_J else 0
-            if len(objects) and self._objects_on_ground(ground, objects) > grounded_at_start:
+            quiet = quiet + 1 if energy[1] < SETTLED_KINETIC_ENERGY_J else 0
+            if len(objects) and (centres[objects, 2] < reach).any() \
+                    and self._objects_on_ground(ground, objects) > grounded_at_start:
                 quiet, fell = 0, True
                 break
         spec = mujoco.mjtState.mjSTATE_FULLPHYSICS

@@ -163,6 +163,7 @@ class ThrowTask(ObjectTask):
         self.launched = False
         self.thrown = False
         self.first_ground: np.ndarray | None = None
+        self._give_up_s = sim.track.duration + NOT_LAUNCHED_AFTER_S  # sim s: not launched by then, never
 
     def update(self) -> None:
         super().update()
@@ -178,7 +179,7 @@ class ThrowTask(ObjectTask):
         NOT_LAUNCHED_AFTER_S ago and it never rose."""
         if self.first_ground is not None:
             return True
-        return not self.launched and self.sim.time > self.sim.track.duration + NOT_LAUNCHED_AFTER_S
+        return not self.launched and self.sim.data.time > self._give_up_s
 
     def metrics(self) -> ThrowMetrics:
         landed = self.first_ground is not None

@@ -123,12 +123,13 @@ def test_step_response_damping_ratio_matches_the_configured_damping():
     assert measured == pytest.approx(zeta, rel=0.10)
 
 
-def _reference_forces(sim: Simulation, fold_fraction: float = 0.0) -> tuple[np.ndarray, float]:
-    """The crease forces (qfrc (nv,), damping power W) written out with numpy and MuJoCo's own
-    mj_objectVelocity and mj_applyFT: the formulation the compiled kernel must reproduce."""
+def _reference_forces(c, fold_fraction: float = 0.0) -> tuple[np.ndarray, float, np.ndarray]:
+    """The crease forces of CreaseForces ``c`` now, written out with numpy and MuJoCo's own
+    mj_objectVelocity and mj_applyFT, the formulation the compiled kernel must reproduce:
+    (qfrc (nv,), damping power W, the fold angles (C,) rad followed through +-180 deg)."""
     import mujoco
 
-    c, m, d = sim.creases, sim.model, sim.data
+    m, d = c.model, c.data
     mujoco.mj_kinematics(m, d)
     rho, grad = fold_angles_and_gradients(c.positions(), c.table.vertices)
     rho = c._last + (rho - c._last + np.pi) % (2 * np.pi) - np.pi
@@ -146,7 +147,7 @@ def _reference_forces(sim: Simulation, fold_fraction: float = 0.0) -> tuple[np.n
     np.add.at(qfrc, c._slide_dofs[mask], forces[mask])
     for v in c._general:
         mujoco.mj_applyFT(m, d, forces[v], np.zeros(3), d.xpos[c.body_ids[v]], int(c.body_ids[v]), qfrc)
-    return qfrc, float(np.sum(c.dampers * rate * rate))
+    return qfrc, float(np.sum(c.dampers * rate * rate)), rho
 
 
 def test_compiled_crease_forces_match_the_numpy_and_mujoco_formulation():
@@ -163,7 +164,7 @@ def test_compiled_crease_forces_match_the_numpy_and_mujoco_formulation():
             continue
         sim.data.qvel[:] += np.random.default_rng(step).normal(scale=0.05, size=sim.model.nv)
         last = sim.creases._last.copy()
-        expected, power = _reference_forces(sim)
+        expected, power, _ = _reference_forces(sim.creases)
         sim.creases._last[:] = last
         sim.creases.apply(0.0)
         scale = np.abs(expected).max()
@@ -172,3 +173,27 @@ def test_compiled_crease_forces_match_the_numpy_and_mujoco_formulation():
         assert sim.creases.last_damping_power == pytest.approx(power, rel=1e-10, abs=1e-18)
         compared += 1
     assert compared == 10
+
+
+def test_a_throw_with_the_compiled_forces_equals_one_with_the_reference_formulation(monkeypatch):
+    """End to end: the catapult thrown with the numpy and MuJoCo formulation of the crease forces in
+    place of the compiled one lands within 1e-9 m, after the same number of steps."""
+    from origami_ros.designs import catapult
+    from origami_ros.sim import run_episode
+    from origami_ros.sim.creases import CreaseForces
+
+    designs = (158.0, 160.0)
+    compiled = [run_episode(Simulation.from_pattern(catapult(theta, 0.18)), until_decided=True) for theta in designs]
+
+    def reference_apply(self, fold_fraction: float = 0.0) -> None:
+        qfrc, power, rho = _reference_forces(self, fold_fraction)
+        self._last[:] = rho
+        self.data.qfrc_applied[:] = qfrc
+        self.last_damping_power = power
+
+    monkeypatch.setattr(CreaseForces, "apply", reference_apply)
+    for theta, expected in zip(designs, compiled):
+        report = run_episode(Simulation.from_pattern(catapult(theta, 0.18)), until_decided=True)
+        assert report.steps == expected.steps and report.stable and expected.stable
+        assert expected.metrics.distance_m > 0.1
+        assert report.metrics.distance_m == pytest.approx(expected.metrics.distance_m, abs=1e-9)

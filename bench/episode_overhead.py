@@ -12,7 +12,7 @@ Goal: the episode within 1.15 x the physics floor. Times are this process's CPU 
 (``time.process_time``), so other work on the machine does not count; each design is timed
 episode first, then its floors, ``--repeats`` times, and the fastest of each is kept.
 
-    MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0]
+    MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0] [--png docs/img/episode_overhead.png]
 """
 
 from __future__ import annotations
@@ -99,17 +99,44 @@ def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
     return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside}
 
 
+def ratios(runs: list[dict]) -> tuple[float, float, float]:
+    """(episode over the physics floor, the same without the build, the floor over mj_step alone)."""
+    wall, physics = sum(r["wall"] for r in runs), sum(r["physics"] for r in runs)
+    build, mujoco_s = sum(r["build"] for r in runs), sum(r["mujoco"] for r in runs)
+    return wall / physics, (wall - build) / physics, physics / mujoco_s
+
+
+def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
+    """Bars per scene: the episode over its physics floor with and without the build, and the goal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [label for label, _ in rows]
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 1.4))
+    ax.barh(y + 0.2, [r[0] for _, r in rows], 0.4, label="episode / physics floor (build included)")
+    ax.barh(y - 0.2, [r[1] for _, r in rows], 0.4, label="episode / physics floor (build left out)")
+    ax.axvline(GOAL, color="red", lw=1, label=f"goal {GOAL} x")
+    ax.axvline(1.0, color="black", lw=0.8)
+    ax.set_yticks(y, labels)
+    ax.invert_yaxis()
+    ax.set_xlabel("CPU time over the bare physics loop of the same steps")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")
+
+
 def row(label: str, runs: list[dict]) -> str:
-    wall = sum(r["wall"] for r in runs)
-    physics = sum(r["physics"] for r in runs)
-    mujoco_s = sum(r["mujoco"] for r in runs)
-    build = sum(r["build"] for r in runs)
+    wall, build = sum(r["wall"] for r in runs), sum(r["build"] for r in runs)
+    physics, mujoco_s = sum(r["physics"] for r in runs), sum(r["mujoco"] for r in runs)
     steps = sum(r["steps"] for r in runs)
-    ratio = wall / physics
+    ratio, no_build, physics_over_mujoco = ratios(runs)
     return (f"{label:<22} {len(runs):>4} {steps:>8} {1e3 * wall / len(runs):>9.1f} {100 * build / wall:>7.1f} "
-            f"{ratio:>9.3f} {(wall - build) / physics:>9.3f} {wall / mujoco_s:>9.3f} {physics / mujoco_s:>9.3f} "
-            f"{1e6 * physics / steps:>8.1f}  "
-            f"{'goal met' if ratio <= GOAL else 'goal missed'}")
+            f"{ratio:>9.3f} {no_build:>9.3f} {wall / mujoco_s:>9.3f} {physics_over_mujoco:>9.3f} "
+            f"{1e6 * physics / steps:>8.1f}  {'goal met' if ratio <= GOAL else 'goal missed'}")
 
 
 def main() -> int:
@@ -117,6 +144,7 @@ def main() -> int:
     parser.add_argument("--designs", type=int, default=40, help="random catapult designs (default 40)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=3, help="timings of each, the fastest kept (default 3)")
+    parser.add_argument("--png", help="also plot the ratios into this PNG")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cpus visible, load average {os.getloadavg()[0]:.2f}; goal: episode <= {GOAL} x the "
           "physics floor\n")
@@ -129,14 +157,19 @@ def main() -> int:
     measure(lambda: catapult(*designs[0]), True, 1)  # compiled kernels loaded, caches warm
     runs = [measure(lambda d=d: catapult(*d), True, args.repeats) for d in designs]
     print(row(f"catapult x {args.designs}", runs), flush=True)
+    plotted = [(f"catapult x {args.designs}", ratios(runs))]
     for path in sorted(patterns_dir().glob("*.yaml")):
         pattern = load_pattern(path)
         until = pattern.task.kind == "throw"
-        print(row(path.stem, [measure(lambda p=pattern: p, until, args.repeats)]), flush=True)
+        runs = [measure(lambda p=pattern: p, until, args.repeats)]
+        print(row(path.stem, runs), flush=True)
+        plotted.append((path.stem, ratios(runs)))
     print("\n/physics: the episode (build included) over the bare physics loop of the same steps; no build: the "
           "same without the build;\n/mj_step: the episode over the time inside mj_step; phys/mj: the physics floor "
           "over it (the crease forces, motors and profile on top of MuJoCo's step);\nus/step: the physics floor "
           "per step; build%: the episode's share spent making the pattern and compiling the model")
+    if args.png:
+        plot(args.png, plotted)
     return 0
 
 

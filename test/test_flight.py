@@ -87,3 +87,24 @@ def test_the_catapults_sphere_stays_in_the_arms_reach_and_is_simulated():
 
     report = run_episode(Simulation.from_pattern(catapult(160.0, 0.18)), until_decided=True)
     assert report.metrics.distance_m > 0.1 and report.flight is None
+
+
+def test_the_effect_switched_off_in_the_file_simulates_the_flight_and_round_trips():
+    from origami_ros.pattern import pattern_to_dict
+
+    data = kicked_scene()
+    data["effects"] = {"closed_form_flight": False}
+    pattern = pattern_from_dict(data)
+    assert pattern.effects.closed_form_flight is False
+    assert pattern_from_dict(pattern_to_dict(pattern)).effects.closed_form_flight is False
+    report = run_episode(Simulation.from_pattern(pattern), controller=Kicker(), until_decided=True)
+    assert report.flight is None and report.metrics.landed
+
+
+def test_a_non_boolean_effect_is_refused_in_one_line():
+    from origami_ros.pattern import PatternError
+
+    data = kicked_scene()
+    data["effects"] = {"closed_form_flight": "maybe"}
+    with pytest.raises(PatternError, match="effects.closed_form_flight"):
+        pattern_from_dict(data)

@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: venv fold-js demo test bench clean
+.PHONY: venv fold-js gui-js demo test bench clean
 
 $(STAMP): requirements.txt setup.py
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -29,7 +29,13 @@ fold-js:
 	elif command -v npm >/dev/null; then npm ci --prefix test/fold_js --no-audit --no-fund --silent; \
 	else echo "npm not found: test/test_fold_interop.py will be skipped"; fi
 
-test: $(STAMP) fold-js
+# three.js for the editor's 3D view (origami_ros/gui/web, pinned by its package-lock.json)
+gui-js:
+	@if [ -f origami_ros/gui/web/node_modules/three/build/three.module.js ]; then :; \
+	elif command -v npm >/dev/null; then npm ci --prefix origami_ros/gui/web --no-audit --no-fund --silent; \
+	else echo "npm not found: the editor's 3D view (origami gui) will lack three.js"; fi
+
+test: $(STAMP) fold-js gui-js
 	$(PY) -m pytest -q test
 
 bench: $(STAMP)

@@ -22,7 +22,11 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*", "bench"]),
-    package_data={"origami_ros.gui": ["static/*"]},
+    # three.js travels with the editor when make gui-js installed it (web/package.json pins it)
+    package_data={"origami_ros.gui": ["static/*", "web/package.json", "web/package-lock.json",
+                                      "web/node_modules/three/LICENSE", "web/node_modules/three/build/three.module.js",
+                                      "web/node_modules/three/build/three.core.js",
+                                      "web/node_modules/three/examples/jsm/controls/OrbitControls.js"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{package_name}"]),
         (f"share/{package_name}", ["package.xml"]),

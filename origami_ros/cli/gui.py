@@ -19,7 +19,8 @@ def cmd_gui(args: argparse.Namespace) -> int:
         print(f"error: {error}", file=sys.stderr)
         return 2
     try:
-        server = EditorServer(session, args.port, quiet=not args.verbose, root=args.root)
+        server = EditorServer(session, args.port, quiet=not args.verbose, root=args.root,
+                              library=tuple(args.library))
     except EditError as error:
         print(f"error: {error}", file=sys.stderr)
         return 2
@@ -44,5 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", type=values.TCP_PORT, default=8765, help="port on 127.0.0.1 (default 8765; 0 picks a free one)")
     p.add_argument("--root", default=".",
                    help="the folder open, save and export are confined to (default: the current one)")
+    p.add_argument("--library", action="append", default=[], metavar="DIR",
+                   help="a folder of pattern files (.yaml, .fold, .svg) the start page lists beside the "
+                        "built-in examples, e.g. a crease-pattern corpus; may be given more than once")
     p.add_argument("--verbose", action="store_true", help="log every request")
     p.set_defaults(func=cmd_gui)

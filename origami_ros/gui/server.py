@@ -35,13 +35,25 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from pathlib import Path
 from typing import Any, Callable
+from urllib.parse import parse_qs
+
+import numpy as np
 
 from ..pattern.errors import PatternError
+from .jobs import FOLD_SECONDS, MAX_RUN_SECONDS, RunJob, SweepJob, evaluate_design, fold_work, simulate_work
+from .library import Library
 from .session import EditError, EditorSession, PathRefused, describe_problem
 
 HOST = "127.0.0.1"
-_STATIC = {"index.html": "text/html; charset=utf-8", "editor.js": "text/javascript; charset=utf-8",
-           "editor.css": "text/css; charset=utf-8"}
+_JS = "text/javascript; charset=utf-8"
+_STATIC = {"index.html": "text/html; charset=utf-8", "editor.js": _JS, "editor.css": "text/css; charset=utf-8",
+           "view3d.js": _JS, "mechanism.js": _JS, "explore.js": _JS}
+# three.js as npm installs it (web/package.json, ``make gui-js``), served with its licence
+_THREE = {"three.module.js": ("build/three.module.js", _JS), "three.core.js": ("build/three.core.js", _JS),
+          "OrbitControls.js": ("examples/jsm/controls/OrbitControls.js", _JS),
+          "LICENSE": ("LICENSE", "text/plain; charset=utf-8")}
+# The coarse sweep's grid per parameter: at most this many values (a 6 x 6 grid takes a minute or so)
+MAX_SWEEP_SIDE = 12
 MAX_BODY = 20 * 1024 * 1024
 # No coordinate, mass or index needs more digits; more would overflow float() deep in an edit
 # (and past 4300 digits Python's int() itself refuses), so the body is refused up front.
@@ -61,6 +73,16 @@ def _static(name: str) -> bytes:
     return resources.files("origami_ros.gui").joinpath("static", name).read_bytes()
 
 
+def _three(name: str) -> bytes:
+    """A three.js file from web/node_modules; RequestRefused (404) saying how to install it when missing."""
+    path = resources.files("origami_ros.gui").joinpath("web", "node_modules", "three", _THREE[name][0])
+    try:
+        return path.read_bytes()
+    except OSError:
+        raise RequestRefused(HTTPStatus.NOT_FOUND, "three.js is not installed: run 'make gui-js' "
+                                                   "(npm ci in origami_ros/gui/web)") from None
+
+
 class EditorServer(ThreadingHTTPServer):
     """A ThreadingHTTPServer that holds one EditorSession.
 
@@ -71,10 +93,15 @@ class EditorServer(ThreadingHTTPServer):
     daemon_threads = True
 
     def __init__(self, session: EditorSession, port: int = 8765, quiet: bool = True,
-                 root: str | Path | None = None, read_timeout_s: float = READ_TIMEOUT_S):
+                 root: str | Path | None = None, read_timeout_s: float = READ_TIMEOUT_S,
+                 library: tuple[str | Path, ...] = ()):
         if root is not None:
             session.root = root
         self.session = session
+        self.library = Library(tuple(Path(d) for d in library))
+        self.run_job: RunJob | None = None
+        self.sweep_job: SweepJob | None = None
+        self.jobs_lock = threading.Lock()
         self.quiet = quiet
         self.read_timeout_s = read_timeout_s
         super().__init__((HOST, port), _Handler)
@@ -235,8 +262,10 @@ class _Handler(BaseHTTPRequestHandler):
 
     # --- routes --------------------------------------------------------------------------
     def do_GET(self) -> None:  # noqa: N802 (http.server's name)
-        path = self.path.split("?", 1)[0]
+        path, _, query_text = self.path.partition("?")
+        query = {k: v[-1] for k, v in parse_qs(query_text).items()}
         session = self.server.session
+        server = self.server
 
         def route() -> None:
             self._check_host()
@@ -245,6 +274,27 @@ class _Handler(BaseHTTPRequestHandler):
             elif path.startswith("/static/") and path[len("/static/"):] in _STATIC:
                 name = path[len("/static/"):]
                 self._send(_static(name), _STATIC[name])
+            elif path.startswith("/static/three/") and path[len("/static/three/"):] in _THREE:
+                name = path[len("/static/three/"):]
+                self._send(_three(name), _THREE[name][1])
+            elif path == "/api/library":
+                self._json({"ok": True, "entries": server.library.listing()})
+            elif path == "/api/thumbnail":
+                rows = server.library.thumbnail(query.get("id", ""))
+                if rows is None:
+                    raise RequestRefused(HTTPStatus.NOT_FOUND, f"no library entry {_short(query.get('id', ''))!r}")
+                self._json({"ok": True, "id": query["id"], "lines": rows})
+            elif path == "/api/run":
+                job = server.run_job
+                if job is None or str(job.id) != query.get("run", str(job.id)):
+                    self._json({"ok": False, "error": "that run is over: start another"})
+                else:
+                    self._json(job.since(_query_int(query, "since")))
+            elif path == "/api/sweep":
+                job = server.sweep_job
+                self._json(job.state() if job is not None else {"ok": False, "error": "no sweep has run"})
+            elif path == "/api/choices":
+                self._json(_choices())
             elif path == "/favicon.ico":
                 self._send(b"", "image/x-icon", HTTPStatus.NO_CONTENT)
             elif path == "/api/state":
@@ -289,9 +339,86 @@ class _Handler(BaseHTTPRequestHandler):
             elif path == "/api/preview":
                 seconds = _field(self._body(), "seconds", (int, float), None, "a number")
                 self._json({"ok": True, **session.preview(seconds)})
+            elif path == "/api/open_library":
+                entry = self.server.library.entry(text(self._body(), "id"))
+                if entry is None:
+                    raise EditError("no such entry in the start page's list")
+                notice = session.open_listed(entry.path, entry.name)
+                self._json({"ok": True, "notice": notice, "view": session.view()})
+            elif path == "/api/run":
+                body = self._body()
+                seconds = _field(body, "seconds", (int, float), None, "a number of seconds")
+                preset = _field(body, "preset", (str,), None, "a preset name") or None
+                pattern, note = session.runnable_pattern()
+                seconds = min(float(seconds or pattern.task.seconds), MAX_RUN_SECONDS)
+                job = self._start_run("simulate", simulate_work(pattern, seconds, preset))
+                self._json({"ok": True, "run": job.id, "seconds": seconds, "note": note})
+            elif path == "/api/fold":
+                percent = _field(self._body(), "percent", (int, float), None, "a percentage")
+                if percent is None or not 0.0 <= float(percent) <= 100.0:
+                    raise EditError("the fold percentage lies in [0, 100]")
+                pattern = session.pattern(check=True)
+                if not any(ln.kind == "crease" and ln.target_angle is not None for ln in pattern.lines):
+                    raise EditError("no crease has a target angle, so there is nothing to fold to "
+                                    "(give creases a target angle in the line's inspector)")
+                job = self._start_run("fold", fold_work(pattern, float(percent) / 100.0, FOLD_SECONDS))
+                self._json({"ok": True, "run": job.id, "percent": float(percent)})
+            elif path == "/api/stop":
+                self._body()
+                for job in (self.server.run_job, self.server.sweep_job):
+                    if job is not None:
+                        job.cancel()
+                self._json({"ok": True, "notice": "stopped"})
+            elif path == "/api/evaluate":
+                body = self._body()
+                family = text(body, "family", "catapult")
+                values = _field(body, "values", (dict,), {}, "an object of parameter values")
+                preset = text(body, "preset", "fast")
+                try:
+                    result = evaluate_design(family, values, preset)
+                except (ValueError, KeyError) as error:
+                    raise EditError(str(error.args[0] if error.args else error)) from None
+                self._json({"ok": True, "evaluation": result})
+            elif path == "/api/sweep":
+                body = self._body()
+                family = text(body, "family", "catapult")
+                side = _field(body, "side", (int,), 4, "a whole number of values per parameter")
+                preset = text(body, "preset", "fast")
+                job = self._start_sweep(family, side, preset)
+                self._json({"ok": True, "sweep": job.id, "total": job.total})
             else:
                 raise RequestRefused(HTTPStatus.NOT_FOUND, f"no such action {_short(path)}")
         self._guard(path, route)
+
+    def _start_run(self, kind: str, work) -> RunJob:
+        """Stop the run that is going, if any, and start this one: the page shows one run at a time."""
+        with self.server.jobs_lock:
+            if self.server.run_job is not None:
+                self.server.run_job.cancel()
+            self.server.run_job = RunJob(kind, work)
+            return self.server.run_job
+
+    def _start_sweep(self, family: str, side: int, preset: str) -> SweepJob:
+        from ..designs.registry import DESIGNS
+
+        if family not in DESIGNS:
+            raise EditError(f"no design family '{family}' (known: {', '.join(DESIGNS)})")
+        if not 2 <= side <= MAX_SWEEP_SIDE:
+            raise EditError(f"a coarse sweep takes 2 to {MAX_SWEEP_SIDE} values per parameter, got {side}")
+        entry = DESIGNS[family]
+        if len(entry.parameters) != 2:
+            raise EditError(f"the heatmap needs a family of two parameters; {family} has {len(entry.parameters)}")
+        axes = tuple((p.name, [float(v) for v in np.linspace(*p.bounds, side)]) for p in entry.parameters)
+
+        def one(design: dict) -> dict:
+            result = evaluate_design(family, design, preset)
+            return {"distance_m": result["distance_m"], "error": result["error"]}
+
+        with self.server.jobs_lock:
+            if self.server.sweep_job is not None:
+                self.server.sweep_job.cancel()
+            self.server.sweep_job = SweepJob(family, axes, one)
+            return self.server.sweep_job
 
     def do_OPTIONS(self) -> None:  # noqa: N802
         def preflight() -> None:
@@ -321,14 +448,45 @@ class _Handler(BaseHTTPRequestHandler):
                          f"internal error in {_short(path)}: {type(error).__name__} (see the editor's log)")
 
 
+def _query_int(query: dict, key: str) -> int:
+    value = query.get(key, "0")
+    if not (value.isascii() and value.isdigit() and len(value) <= 9):
+        raise RequestRefused(HTTPStatus.BAD_REQUEST, f"bad query: '{key}' must be a whole number")
+    return int(value)
+
+
+def _choices() -> dict:
+    """The names the page offers in its menus, from their one home each."""
+    from ..designs.registry import DESIGNS
+    from ..model.presets import PRESETS as ACCURACY
+    from ..motors.dynamixel import MODEL_NAMES
+    from ..pattern.materials import PRESETS as MATERIALS
+    from ..pattern.tasks import TASK_KINDS
+    from ..pattern.types import CONTACT_PAIRS
+    from .session import PROFILE_PRESETS
+
+    return {
+        "ok": True, "motor_models": list(MODEL_NAMES), "task_kinds": list(TASK_KINDS),
+        "contact_pairs": list(CONTACT_PAIRS), "accuracy_presets": list(ACCURACY),
+        "profile_presets": list(PROFILE_PRESETS),
+        "materials": {name: {"areal_density": m.material.areal_density, "young": m.material.young,
+                             "poisson": m.material.poisson, "thickness": m.material.thickness,
+                             "loss_factor": m.material.loss_factor, "source": m.source}
+                      for name, m in MATERIALS.items()},
+        "designs": {name: {"parameters": [{"name": p.name, "default": p.default, "bounds": list(p.bounds),
+                                           "unit": p.unit, "description": p.description} for p in f.parameters]}
+                    for name, f in DESIGNS.items()},
+    }
+
+
 def _xy(body: dict) -> dict:
     return {"x": body.get("x"), "y": body.get("y")}
 
 
-def serve_in_thread(session: EditorSession, port: int = 0, root: str | Path | None = None
-                    ) -> tuple[EditorServer, threading.Thread]:
+def serve_in_thread(session: EditorSession, port: int = 0, root: str | Path | None = None,
+                    library: tuple[str | Path, ...] = ()) -> tuple[EditorServer, threading.Thread]:
     """Start a server (port 0: a free one) in a daemon thread; stop it with ``server.shutdown()``."""
-    server = EditorServer(session, port, root=root)
+    server = EditorServer(session, port, root=root, library=library)
     thread = threading.Thread(target=server.serve_forever, name="origami-gui", daemon=True)
     thread.start()
     return server, thread

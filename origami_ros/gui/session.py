@@ -40,6 +40,13 @@ DEFAULT_SPHERE = {"size": [0.01], "mass": 0.001, "friction": 0.8}
 DEFAULT_BOX = {"size": [0.01, 0.01, 0.01], "mass": 0.002, "friction": 0.8}
 DEFAULT_ACTUATOR_RANGE = [0.0, 0.05]
 PREVIEW_MAX_SECONDS = 5.0
+# The sections the page edits whole, and their shape in the file: a list of named entries, groups of
+# key point names, or one mapping.
+SECTION_SHAPES = {"motors": "list", "actuators": "list", "objects": "list", "profile": "list", "merge": "groups",
+                  "material": "mapping", "creases": "mapping", "task": "mapping", "effects": "mapping",
+                  "simulation": "mapping"}
+NAMED_SECTIONS = ("motors", "actuators", "objects")
+PROFILE_PRESETS = ("catapult_throw",)
 
 
 class EditError(ValueError):
@@ -209,7 +216,7 @@ def _fresh(taken: set[str], make: Callable[[int], str]) -> str:
 # ---------------------------------------------------------------------------------------------
 # Problems -> the items they are about (``Problem.refs``), so the page can highlight them where they are
 _REF_LISTS = {"line": "lines", "key_point": "key_points", "panel": "panels", "object": "objects",
-              "actuator": "actuators"}
+              "actuator": "actuators", "motor": "motors"}
 
 
 def describe_problem(problem: Problem) -> dict:
@@ -448,6 +455,11 @@ class EditorSession:
             self.doc = doc
             self.path = str(path)
         return notice
+
+    def open_listed(self, path: Path, shown: str) -> str:
+        """Open a file from the editor's own list (the start page's examples and library), wherever it lies."""
+        with _disk_errors("open", shown):
+            return self._load(Path(path), shown=shown, echo_content=True)
 
     def open_text(self, filename: str, text: str) -> str:
         """Open an uploaded file's content; the suffix of ``filename`` picks the format."""
@@ -944,6 +956,106 @@ class EditorSession:
             note = " (and the task that watched it)"
         return f"deleted object {name}{note}"
 
+    # --- the mechanism: every other section, edited whole ---------------------------------
+    def set_section(self, section: str, value: Any) -> str:
+        """Replace one section of the document (motors, profile, material, task, ...) with ``value``.
+
+        ``value`` is the section as the pattern file writes it (``pattern_to_dict``: degrees where the
+        file has ``_deg`` keys); null or empty removes the section. Only its shape is checked here (a
+        list of mappings, a mapping): whether the pattern builds is shown as the problems
+        ``origami build`` reports, so a half-finished motor stays in the page to be finished.
+        """
+        if section not in SECTION_SHAPES:
+            raise EditError(f"the editor sets the sections {', '.join(SECTION_SHAPES)}, not {section!r}")
+        shape = SECTION_SHAPES[section]
+        if value in (None, [], {}):
+            self.doc.pop(section, None)
+            return f"removed {section}"
+        if shape == "list" and not (isinstance(value, list) and all(isinstance(v, dict) for v in value)):
+            raise EditError(f"{section}: expected a list of entries, got {_shown(value)}")
+        if shape == "groups" and not (isinstance(value, list) and all(
+                isinstance(g, list) and all(isinstance(k, str) for k in g) for g in value)):
+            raise EditError(f"{section}: expected groups of key point names, got {_shown(value)}")
+        if shape == "mapping" and not isinstance(value, dict):
+            raise EditError(f"{section}: expected a mapping, got {_shown(value)}")
+        if section in NAMED_SECTIONS:
+            names = [v.get("name") for v in value]
+            if any(not isinstance(n, str) or not n for n in names):
+                raise EditError(f"{section}: every entry needs a name")
+            if len(set(names)) != len(names):
+                raise EditError(f"{section}: two entries share a name")
+        if section in ("motors", "actuators"):
+            other = "actuators" if section == "motors" else "motors"
+            clash = {v["name"] for v in value} & {c["name"] for c in self.doc.get(other, [])}
+            if clash:
+                raise EditError(f"an actuator and a motor may not share the name '{sorted(clash)[0]}'")
+        self.doc[section] = copy.deepcopy(value)
+        return f"updated {section}"
+
+    def set_key_point_position(self, name: str, position: list | None = None) -> str:
+        """The key point's start position (x, y, z) in metres, for designs that start folded; None: flat."""
+        kp = self._kp(name)
+        if position is None:
+            kp.pop("position", None)
+            return f"key point {name} starts flat"
+        if not isinstance(position, (list, tuple)) or len(position) != 3:
+            raise EditError("position: expected x, y, z in metres")
+        kp["position"] = [_coord(v, f"position {axis}") for v, axis in zip(position, AXES)]
+        kp.pop("z", None)
+        return f"key point {name} starts at ({', '.join(f'{v:g}' for v in kp['position'])})"
+
+    def set_line_mechanics(self, index: int, stiffness: Any = "keep", damping: Any = "keep",
+                           rest_angle_deg: Any = "keep", target_angle_deg: Any = "keep") -> str:
+        """A crease's own stiffness (N/rad), damping (N s/rad), rest and target angles (deg); "" or None: the default."""
+        ln = self._line(index)
+        if ln["kind"] != "crease":
+            raise EditError(f"lines[{index}] ({ln['from']}-{ln['to']}) is a boundary: only creases fold")
+        for key, value in (("stiffness", stiffness), ("damping", damping), ("rest_angle_deg", rest_angle_deg),
+                           ("target_angle_deg", target_angle_deg)):
+            if value == "keep":
+                continue
+            if value in (None, ""):
+                ln.pop(key, None)
+            elif key.endswith("_deg"):
+                angle = _number(value, key)
+                if not -180.0 <= angle <= 180.0:
+                    raise EditError(f"{key}: fold angles lie in [-180, 180] deg, got {angle:g}")
+                ln[key] = angle
+            else:
+                ln[key] = _number(value, key, non_negative=True)
+        return f"updated crease lines[{index}] ({ln['from']}-{ln['to']})"
+
+    def profile_preset(self, preset: str) -> str:
+        """Replace the profile with a named preset (``PROFILE_PRESETS``), for every motor of the pattern."""
+        from ..motors.throw import CATAPULT_THROW
+        from ..sim.profile import ramp_keyframes
+
+        if preset not in PROFILE_PRESETS:
+            raise EditError(f"profile preset: one of {', '.join(PROFILE_PRESETS)}, got {preset!r}")
+        motors = [m.get("name") for m in self.doc.get("motors", [])]
+        if not motors:
+            raise EditError("the catapult throw turns motors: add the motors first")
+        frames = ramp_keyframes({name: CATAPULT_THROW.angle_rad for name in motors}, CATAPULT_THROW.speed_rad_s)
+        self.doc["profile"] = [{"t": float(k.time), "targets": {n: math.degrees(v) for n, v in k.targets.items()}}
+                               for k in frames]
+        return (f"profile: every motor turns {math.degrees(CATAPULT_THROW.angle_rad):g} deg at "
+                f"{CATAPULT_THROW.speed_rad_s:g} rad/s")
+
+    def load_design(self, family: str, values: dict | None = None) -> str:
+        """Regenerate the pattern from a registry design (``designs.registry``) at ``values``; undoable."""
+        from ..designs.registry import DESIGNS
+
+        if family not in DESIGNS:
+            raise EditError(f"no design family '{family}' (known: {', '.join(DESIGNS)})")
+        entry = DESIGNS[family]
+        try:
+            design = entry.design(values or {})
+        except ValueError as error:
+            raise EditError(str(error)) from None
+        self.doc = pattern_to_dict(entry.build(**design))
+        self.path = None
+        return f"{family} at " + ", ".join(f"{k} = {v:g}" for k, v in design.items())
+
     # --- the whole pattern ---------------------------------------------------------------
     def set_name(self, name: str) -> str:
         self.doc["name"] = _check_name(name, "pattern name")
@@ -968,6 +1080,16 @@ class EditorSession:
                     "can_undo": bool(self.undo_stack), "can_redo": bool(self.redo_stack), "path": self.path}
 
     # --- preview -------------------------------------------------------------------------
+    def runnable_pattern(self) -> tuple[CreasePattern, str]:
+        """The pattern as built for a run, and a note: one with actuators but no profile gets
+        ``default_profile`` (each actuator ramped to its top) so a run shows the fold; the document
+        is not changed. PatternError when it does not build."""
+        pattern = self.pattern(check=True)
+        if not pattern.profile and (pattern.actuators or pattern.motors):
+            return (dataclasses.replace(pattern, profile=default_profile(pattern)),
+                    "no profile in the pattern: the run ramps every actuator from its start to its top")
+        return pattern, ""
+
     def preview(self, seconds: float | None = None, fps: float = 15.0, width: int = 400, height: int = 300) -> dict:
         """Simulate the pattern briefly and return PNG frames (base64) and a summary.
 
@@ -978,11 +1100,7 @@ class EditorSession:
         from ..sim.controllers import controller_for
         from ..sim.render import Recorder
 
-        pattern = self.pattern(check=True)
-        note = ""
-        if not pattern.profile and (pattern.actuators or pattern.motors):
-            pattern = dataclasses.replace(pattern, profile=default_profile(pattern))
-            note = "no profile in the pattern: the preview ramps every actuator from its start to its top"
+        pattern, note = self.runnable_pattern()
         seconds = min(float(seconds or pattern.task.seconds), PREVIEW_MAX_SECONDS)
         sim = Simulation.from_pattern(pattern)
         recorder = Recorder(sim, fps=fps, width=width, height=height)
@@ -1020,6 +1138,7 @@ _COMMANDS: dict[str, Callable[..., str]] = {
         "add_key_point", "move_key_point", "delete_key_point", "rename_key_point", "set_axes", "set_key_point",
         "add_actuator", "update_actuator", "delete_actuator", "add_line", "set_line", "delete_line",
         "add_panel", "rename_panel", "delete_panel", "add_object", "update_object", "move_object",
-        "delete_object", "set_name", "new", "undo", "redo",
+        "delete_object", "set_name", "new", "undo", "redo", "set_section", "set_key_point_position",
+        "set_line_mechanics", "profile_preset", "load_design",
     )
 }

@@ -1,5 +1,5 @@
 // The crease-pattern editor page. All pattern logic (edits, validation, panel detection,
-// preview) runs on the server (origami_ros.gui.session); this file draws and sends commands.
+// simulation) runs on the server (origami_ros.gui.session); this file draws and sends commands.
 "use strict";
 
 const SVG_NS = "http://www.w3.org/2000/svg";
@@ -24,6 +24,7 @@ const ed = {
   preview: null, playTimer: null, frame: 0,
 };
 window.editor = ed;
+window.editorRequest = (url, body) => request(url, body);
 
 const $ = (id) => document.getElementById(id);
 const svg = $("canvas");
@@ -95,6 +96,7 @@ function setView(view) {
   $("btn-undo").disabled = !view.can_undo;
   $("btn-redo").disabled = !view.can_redo;
   render();
+  if (window.mechanism) mechanism.render();
 }
 
 // ---------------------------------------------------------------- lookups
@@ -392,6 +394,10 @@ function renderInspector() {
       field("y", kp.y, (v) => command("move_key_point", { name: kp.name, x: kp.x, y: num(v) }), { "data-field": "kp-y" }),
       field("z", z, (v) => command("set_key_point", { name: kp.name, z: num(v) ?? 0 }), { "data-field": "kp-z" }),
       field("mass (kg, empty: from panel areas)", kp.mass ?? "", (v) => command("set_key_point", { name: kp.name, mass: v === "" ? null : num(v) }), { "data-field": "kp-mass" }));
+    row(box, field("start position x, y, z (m; empty: flat)", kp.position ? kp.position.join(", ") : "", (v) => {
+      const p = v === "" ? null : v.split(/[\s,;]+/).filter((t) => t !== "").map(Number);
+      command("set_key_point_position", { name: kp.name, position: p });
+    }, { "data-field": "kp-position", class: "wide" }));
     const axesRow = row(box, "Allowed axes: ");
     for (const a of ["x", "y", "z"]) {
       const label = document.createElement("label");
@@ -431,6 +437,13 @@ function renderInspector() {
       const b = button(s === "boundary" ? "boundary" : `${s} crease`, () => command("set_line", { index: sel.id, style: s }), { "data-style": s });
       if (lineStyle(ln) === s) b.className = "on";
       styles.appendChild(b);
+    }
+    if (ln.kind === "crease") {
+      const mech = (key, label) => field(label, ln[key] ?? "", (v) => command("set_line_mechanics", { index: sel.id, [key]: v === "" ? null : num(v) }),
+        { "data-field": `line-${key}` });
+      row(box, mech("stiffness", "stiffness (N/rad per m)"), mech("damping", "damping (N s/rad per m)"));
+      row(box, mech("rest_angle_deg", "rest angle (deg)"), mech("target_angle_deg", "target angle (deg)"));
+      row(box).innerHTML = '<span class="hint">Empty: the pattern\'s crease defaults (Mechanism → Creases).</span>';
     }
     row(box, button("Delete line", () => command("delete_line", { index: sel.id }), { "data-action": "delete" }));
     row(box).innerHTML = '<span class="hint">Keys: M mountain, A valley, N boundary, U unassigned.</span>';
@@ -629,24 +642,15 @@ function download(name, text, type) {
   document.body.appendChild(a); a.click(); a.remove();
 }
 
-function clearPreview() {
-  play(false); ed.preview = null;
-  $("preview-img").removeAttribute("src");
-  $("preview-note").textContent = ""; $("preview-summary").textContent = "";
-  $("preview-frame").disabled = true; $("btn-play").disabled = true;
-  delete document.body.dataset.previewFrames;
-}
-
 async function openPath(path) {
   const out = await request("/api/open", { path });
   ed.selection = null; ed.clickError = null;
-  if (out.ok) clearPreview();
-  handle(out);
+    handle(out);
   if (out.ok) fitView();
 }
 
 function bindFiles() {
-  $("btn-new").onclick = () => { ed.selection = null; clearPreview(); command("new", {}, () => fitView()); };
+  $("btn-new").onclick = () => { ed.selection = null; command("new", {}, () => fitView()); };
   $("btn-undo").onclick = () => command("undo");
   $("btn-redo").onclick = () => command("redo");
   $("btn-fit").onclick = () => fitView();
@@ -666,7 +670,7 @@ function bindFiles() {
     const out = await request("/api/open_text", { filename: file.name, text: await file.text() });
     e.target.value = "";
     handle(out);
-    if (out.ok) { clearPreview(); fitView(); }
+    if (out.ok) fitView();
   };
   $("btn-mjcf").onclick = async () => {
     const path = $("mjcf-path").value.trim();
@@ -677,46 +681,12 @@ function bindFiles() {
   };
 }
 
-// ---------------------------------------------------------------- preview
-function showFrame(i) {
-  if (!ed.preview) return;
-  ed.frame = i % ed.preview.frames.length;
-  $("preview-img").src = "data:image/png;base64," + ed.preview.frames[ed.frame];
-  $("preview-frame").value = ed.frame;
-}
-function play(on) {
-  clearInterval(ed.playTimer); ed.playTimer = null;
-  if (on && ed.preview) ed.playTimer = setInterval(() => showFrame(ed.frame + 1), 1000 / ed.preview.fps);
-  $("btn-play").textContent = ed.playTimer ? "Pause" : "Play";
-}
-function bindPreview() {
-  $("btn-preview").onclick = async () => {
-    play(false);
-    $("preview-note").textContent = "simulating on the server…";
-    $("preview-summary").textContent = "";
-    const out = await request("/api/preview", { seconds: Number($("preview-seconds").value) || 2 });
-    if (!out.ok) {
-      $("preview-note").textContent = "The pattern does not build yet: " + out.error;
-      status("preview failed: fix the problems listed", true);
-      return;
-    }
-    ed.preview = out;
-    $("preview-frame").max = out.frames.length - 1; $("preview-frame").disabled = false; $("btn-play").disabled = false;
-    $("preview-note").textContent = `${out.frames.length} frames, ${out.seconds.toFixed(2)} s simulated, ` +
-      (out.stable ? "stable" : "UNSTABLE") + (out.note ? `. ${out.note}` : "");
-    $("preview-summary").textContent = out.summary;
-    document.body.dataset.previewFrames = out.frames.length;
-    showFrame(0); play(true);
-    status("preview ready");
-  };
-  $("btn-play").onclick = () => play(!ed.playTimer);
-  $("preview-frame").oninput = (e) => { play(false); showFrame(Number(e.target.value)); };
-}
-
 // ---------------------------------------------------------------- start
 async function start() {
   document.querySelectorAll("button[data-tool]").forEach((b) => { b.onclick = () => setTool(b.dataset.tool); });
-  bindFiles(); bindPreview(); drawLegend();
+  bindFiles(); drawLegend();
+  await mechanism.load();
+  explore.init(mechanism.choices);
   const examples = await request("/api/examples", null, "GET");
   for (const name of examples.examples || []) {
     const option = document.createElement("option"); option.value = name; option.textContent = name;
@@ -728,7 +698,9 @@ async function start() {
   if ((view.doc.key_points || []).length) fitView();
   else { ed.oy = (svg.clientHeight || 600) - 80; render(); }
   window.addEventListener("resize", render);
+  if (!(view.doc.key_points || []).length && !location.hash.includes("edit")) await explore.startPage();
   document.body.dataset.ready = "1";
   status("Ready. Pick a tool on the left; problems show in orange where they are.");
 }
-start();
+// after mechanism.js, explore.js and the 3D view (a module, deferred) have run
+document.addEventListener("DOMContentLoaded", start);

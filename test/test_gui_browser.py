@@ -10,27 +10,18 @@ from __future__ import annotations
 import copy
 import http.server
 import json
-import os
-import shutil
-import tempfile
 import threading
 from pathlib import Path
 
 import pytest
 import yaml
 
-from origami_ros.gui.server import serve_in_thread
-from origami_ros.gui.session import EditorSession
+from gui_browser import WAIT_MS, browser_editor, fill, idle, shot, until
 from origami_ros.pattern.panels import check_lines, detect_panels
 from origami_ros.pattern import dump_pattern, load_pattern, pattern_from_dict
 from origami_ros.pattern.errors import PatternError
 from origami_ros.resources import patterns_dir
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-SHOTS = Path(__file__).resolve().parent.parent / "results" / "gui_screenshots"
-WAIT_MS = 15_000
 pytestmark = pytest.mark.timeout(180)
 
 # Fig. 2 of the paper as a hand-written file: what the clicks below must produce.
@@ -63,73 +54,19 @@ objects:
 """
 
 
-def _unavailable(reason: str):
-    if os.environ.get("CI", "").lower() == "true":
-        pytest.fail(f"the GUI browser tests cannot run under CI: {reason}")
-    pytest.skip(f"GUI browser tests skipped: {reason}")
-
-
 @pytest.fixture(scope="module")
 def editor(tmp_path_factory):
     """(page, session, errors): one server on a free loopback port and one headless Chromium, both stopped after.
 
     The editor's root is pytest's base temporary folder, so each test's ``tmp_path`` lies inside it.
+    The viewport is wide enough that the 2D canvas, beside the 3D view, shows x up to 0.2 m.
     """
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError as error:
-        _unavailable(f"the Playwright client is not installed ({error}); pip install -r requirements.txt")
-    if not Path(CHROMIUM).exists():
-        _unavailable(f"{CHROMIUM} is missing; apt-get install chromium")
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    session = EditorSession()
-    server, thread = serve_in_thread(session, 0, root=tmp_path_factory.getbasetemp())
-    profile = tempfile.mkdtemp(prefix="origami-gui-chromium-")
-    playwright = context = None
-    try:
-        try:
-            playwright = sync_playwright().start()
-            context = playwright.chromium.launch_persistent_context(
-                profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
-                viewport={"width": 1500, "height": 900}, timeout=30_000)
-        except Exception as error:  # noqa: BLE001 (any launch failure means: no browser here)
-            _unavailable(f"headless Chromium did not start: {error}")
-        context.set_default_timeout(WAIT_MS)
-        page = context.new_page()
-        errors: list[str] = []
-        page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(server.url)
-        page.wait_for_selector("body[data-ready='1']")
+    with browser_editor(tmp_path_factory.getbasetemp(), viewport=(1900, 900)) as (page, session, _, errors):
+        page.click("#start-blank")  # an empty editor opens on its start page
         yield page, session, errors
-        assert not errors, f"the page raised: {errors}"
-    finally:
-        if context is not None:
-            context.close()
-        if playwright is not None:
-            playwright.stop()
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=5)
-        shutil.rmtree(profile, ignore_errors=True)
 
 
 # ------------------------------------------------------------------------------------------- helpers
-def idle(page) -> None:
-    page.wait_for_function("window.editor && window.editor.idle()", timeout=WAIT_MS)
-
-
-def until(predicate, what: str, timeout_s: float = WAIT_MS / 1000) -> None:
-    """Wait for a server-side condition (an upload reads its file in the page first, so the request
-    may start after the page last looked idle)."""
-    import time
-
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out waiting for {what}")
-        time.sleep(0.05)
-
-
 def click_at(page, x: float, y: float) -> None:
     """A real mouse click on the canvas at world point (x, y) m."""
     px, py = page.evaluate("([x, y]) => window.editor.worldToPage(x, y)", [x, y])
@@ -139,17 +76,6 @@ def click_at(page, x: float, y: float) -> None:
 
 def tool(page, name: str) -> None:
     page.click(f"button[data-tool='{name}']")
-
-
-def fill(page, selector: str, value: str) -> None:
-    """Type into an inspector field and press Enter (commits it), then wait for the server."""
-    page.fill(selector, value)
-    page.press(selector, "Enter")
-    idle(page)
-
-
-def shot(page, name: str) -> None:
-    page.screenshot(path=str(SHOTS / f"{name}.png"))
 
 
 def problems_text(page) -> str:
@@ -251,11 +177,11 @@ def test_build_fig2_by_clicks_and_save(editor, tmp_path):
     idle(page)
     assert "<mujoco" in (tmp_path / "fig2.xml").read_text()
 
-    page.fill("#preview-seconds", "1.5")
-    page.click("#btn-preview")
-    page.wait_for_selector("body[data-preview-frames]", timeout=60_000)
-    assert int(page.get_attribute("body", "data-preview-frames")) >= 10
-    assert "stable" in page.inner_text("#preview-note")
+    page.fill("#run-seconds", "1.5")
+    page.click("#run-start")
+    page.wait_for_function("window.view3d.done && window.view3d.run !== null", timeout=60_000)
+    assert page.evaluate("window.view3d.frames.length") >= 60
+    assert "stable" in page.inner_text("#run-verdict")
     page.wait_for_timeout(600)  # let it play on
     shot(page, "fig2_05_preview")
 

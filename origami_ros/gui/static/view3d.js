@@ -237,7 +237,20 @@ v3.simulate = () => startRun("/api/run", { seconds: Number($("run-seconds").valu
 v3.fold = (percent) => startRun("/api/fold", { percent });
 v3.play = setPlaying;
 v3.step = (n) => { setPlaying(false); show(v3.index + n); };
-v3.pixels = () => canvas.toDataURL("image/png");
+// the canvas shrunk to 96 x 72 as one string of RGBA bytes: cheap to read, so a test can compare
+// what is on screen many times a second
+const probe = document.createElement("canvas");
+probe.width = 96; probe.height = 72;
+v3.pixels = () => {
+  const g = probe.getContext("2d", { willReadFrequently: true });
+  g.drawImage(canvas, 0, 0, probe.width, probe.height);
+  return Array.from(g.getImageData(0, 0, probe.width, probe.height).data).join(",");
+};
+// the colour drawn for triangle t, as "#rrggbb"
+v3.triangleColour = (t) => {
+  const col = sheet.geometry.attributes.color.array;
+  return `#${new THREE.Color(col[9 * t], col[9 * t + 1], col[9 * t + 2]).getHexString()}`;
+};
 v3.currentVertices = () => (v3.frames.length ? v3.frames[v3.index].vertices : []);
 v3.setColour = (mode) => { v3.colour = mode; $("strain-legend").hidden = mode !== "strain"; if (mode === "strain") legend(); else show(v3.index); };
 

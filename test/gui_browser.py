@@ -83,6 +83,17 @@ def idle(page) -> None:
     page.wait_for_function("window.editor && window.editor.idle()", timeout=WAIT_MS)
 
 
+def click_at(page, x: float, y: float) -> None:
+    """A real mouse click on the canvas at world point (x, y) m."""
+    px, py = page.evaluate("([x, y]) => window.editor.worldToPage(x, y)", [x, y])
+    page.mouse.click(px, py)
+    idle(page)
+
+
+def tool(page, name: str) -> None:
+    page.click(f"button[data-tool='{name}']")
+
+
 def fill(page, selector: str, value: str) -> None:
     """Type into a field and press Enter (commits it), then wait for the server."""
     page.fill(selector, value)

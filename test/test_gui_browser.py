@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from gui_browser import WAIT_MS, browser_editor, fill, idle, shot, until
+from gui_browser import WAIT_MS, browser_editor, click_at, fill, idle, shot, tool, until
 from origami_ros.pattern.panels import check_lines, detect_panels
 from origami_ros.pattern import dump_pattern, load_pattern, pattern_from_dict
 from origami_ros.pattern.errors import PatternError
@@ -67,17 +67,6 @@ def editor(tmp_path_factory):
 
 
 # ------------------------------------------------------------------------------------------- helpers
-def click_at(page, x: float, y: float) -> None:
-    """A real mouse click on the canvas at world point (x, y) m."""
-    px, py = page.evaluate("([x, y]) => window.editor.worldToPage(x, y)", [x, y])
-    page.mouse.click(px, py)
-    idle(page)
-
-
-def tool(page, name: str) -> None:
-    page.click(f"button[data-tool='{name}']")
-
-
 def problems_text(page) -> str:
     return page.inner_text("#problems")
 

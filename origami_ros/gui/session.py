@@ -1036,8 +1036,12 @@ class EditorSession:
         if not motors:
             raise EditError("the catapult throw turns motors: add the motors first")
         frames = ramp_keyframes({name: CATAPULT_THROW.angle_rad for name in motors}, CATAPULT_THROW.speed_rad_s)
-        self.doc["profile"] = [{"t": float(k.time), "targets": {n: math.degrees(v) for n, v in k.targets.items()}}
-                               for k in frames]
+        try:  # written as the file writes it (degrees that read back as exactly these radians)
+            pattern = pattern_from_dict(copy.deepcopy(self.doc), check=False)
+            self.doc["profile"] = pattern_to_dict(dataclasses.replace(pattern, profile=frames))["profile"]
+        except PatternError:  # the rest does not parse yet: plain degrees
+            self.doc["profile"] = [{"t": float(k.time), "targets": {n: math.degrees(v) for n, v in k.targets.items()}}
+                                   for k in frames]
         return (f"profile: every motor turns {math.degrees(CATAPULT_THROW.angle_rad):g} deg at "
                 f"{CATAPULT_THROW.speed_rad_s:g} rad/s")
 

@@ -8,10 +8,13 @@
 const mech = { choices: null, tab: "motors" };
 window.mechanism = mech;
 
-const vec = (text) => String(text).split(/[\s,;]+/).filter((s) => s !== "").map(Number);
+// what is not a number goes to the server as typed, so the problems list says what is wrong with it
+const asNumber = (t) => (t.trim() !== "" && Number.isFinite(Number(t)) ? Number(t) : t);
+const vec = (text) => String(text).split(/[\s,;]+/).filter((s) => s !== "").map(asNumber);
 const names = (text) => String(text).split(/[\s,;]+/).filter((s) => s !== "");
 
-// field kinds: text, number, vec (numbers), names (key point names), select, bool, contacts
+// field kinds: text, number, vec (numbers), names (key point names), select:CHOICES, bool (absent: on),
+// bool:off (absent: off), contacts
 const SPECS = {
   motors: {
     title: "Motors", list: true, what: "motor",
@@ -58,7 +61,7 @@ const SPECS = {
   task: {
     title: "Task", mapping: true,
     fields: [["kind", "select:task_kinds", "kind"], ["object", "text", "object watched"],
-      ["seconds", "number", "seconds"], ["settled_start", "bool", "settle before the profile"]],
+      ["seconds", "number", "seconds"], ["settled_start", "bool:off", "settle before the profile"]],
   },
   effects: {
     title: "Effects", mapping: true,
@@ -88,8 +91,9 @@ function input(kind, value, onCommit, id) {
     }
     el.value = value === undefined ? opts[0] : value;
     el.onchange = () => onCommit(el.value);
-  } else if (kind === "bool") {
-    el = document.createElement("input"); el.type = "checkbox"; el.checked = value === undefined ? true : !!value;
+  } else if (kind.startsWith("bool")) {
+    // absent: the file's default, on unless the kind says "bool:off"
+    el = document.createElement("input"); el.type = "checkbox"; el.checked = value === undefined ? kind !== "bool:off" : !!value;
     el.onchange = () => onCommit(el.checked);
   } else if (kind === "contacts") {
     el = document.createElement("span");
@@ -105,7 +109,7 @@ function input(kind, value, onCommit, id) {
     el.addEventListener("keydown", (e) => { if (e.key === "Enter") el.blur(); e.stopPropagation(); });
     el.onchange = () => {
       const t = el.value.trim();
-      onCommit(kind === "number" ? (t === "" ? null : Number(t)) : kind === "vec" ? vec(t) : kind === "names" ? names(t) : t);
+      onCommit(kind === "number" ? (t === "" ? null : asNumber(t)) : kind === "vec" ? vec(t) : kind === "names" ? names(t) : t);
     };
   }
   el.id = id;
@@ -151,7 +155,7 @@ function renderMapping(box, section, spec) {
       let next = withField(value, key, v);
       if (section === "material" && key === "preset" && v) {
         // a preset fills its values in; they stay editable
-        next = { ...mech.choices.materials[v] }; delete next.source;
+        next = { preset: v, ...mech.choices.materials[v] }; delete next.source;
       }
       if (section === "material" && key !== "preset") delete next.preset;
       send(section, next);

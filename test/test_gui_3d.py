@@ -70,7 +70,8 @@ def test_3d_view_plays_pauses_steps_and_orbits(editor):
         page.wait_for_timeout(150)
         seen.add(pixels(page))
     assert len(seen) >= 3, "the 3D view did not change while the run played"
-    # ... and stops changing on pause
+    # ... and stops changing on pause (played again from the start, in case a slow machine saw it end)
+    page.evaluate("window.view3d.step(-100000); window.view3d.play(true)")
     page.click("#run-play")
     assert page.get_attribute("body", "data-playing") == "0"
     page.wait_for_timeout(100)
@@ -122,7 +123,7 @@ def test_fold_slider_changes_the_shape_and_strain_shows_in_colour(editor):
     page.select_option("#colour-mode", "strain")
     assert page.is_visible("#strain-legend")
     legend = page.inner_text("#strain-legend")
-    assert legend.count("%") >= 2 and legend.startswith("0.00 %")
+    assert legend.count("%") == 6 and legend.startswith("0 %")
     strained, relaxed = page.evaluate("""() => {
         const v = window.view3d, s = v.frames[v.index].strain;
         const hi = s.indexOf(Math.max(...s)), lo = s.indexOf(Math.min(...s));

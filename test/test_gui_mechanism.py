@@ -63,6 +63,7 @@ def test_every_section_is_edited_in_the_page_with_the_build_problems(editor):
     fill(page, "#sec-motors-0-carries", "f, nowhere")
     assert "motor 'motor1': carries unknown key point 'nowhere'" in shown_problems(page)
     page.select_option("#sec-motors-0-model", "ideal")
+    idle(page)
     assert session.doc["motors"][0]["model"] == "ideal"
     page.click("#sec-motors-0-delete")
     idle(page)

@@ -380,6 +380,11 @@ const num = (s) => (s === "" ? null : Number(s));
 
 function renderInspector() {
   const box = $("inspector");
+  // a redraw while a field is being typed in (a hover probe's answer arriving, say) would replace the
+  // field and lose the typing: the field's own commit redraws it
+  const typing = document.activeElement;
+  if (box.contains(typing) && typing.tagName === "INPUT" && typing.type !== "checkbox" && ed.inspected === ed.selection) return;
+  ed.inspected = ed.selection;
   box.innerHTML = "";
   const sel = ed.selection;
   if (!sel) { box.innerHTML = '<p class="hint">Nothing selected. Pick the select tool and click an item.</p>'; return; }

@@ -147,6 +147,7 @@ function setPlaying(on) {
 
 function tick(now) {
   resize();
+  if (v3.benchmarking) { requestAnimationFrame(tick); return; }
   if (v3.playing && v3.frames.length) {
     // real time: the frame whose simulated time has elapsed since play began; wait at the newest
     // frame while the server is still producing them
@@ -198,10 +199,11 @@ function verdict(text, ok) {
 }
 
 function legend() {
-  // the scale in percent: the largest strain of the run, at least 0.1 %
+  // the scale: from no strain to the largest of the run (at least 1e-6, the stream's resolution),
+  // labelled in percent, so a barely strained sheet still shows where its strain sits
   let top = 0;
   for (const f of v3.frames) for (const s of f.strain) top = Math.max(top, s);
-  v3.strainScale = Math.max(top, 0.001);
+  v3.strainScale = Math.max(top, 1e-6);
   const g = $("strain-legend");
   g.innerHTML = "";
   const steps = 5;
@@ -210,7 +212,7 @@ function legend() {
     const item = document.createElement("span");
     item.className = "legend-step";
     item.style.background = `#${c.getHexString()}`;
-    item.textContent = `${(100 * s).toFixed(s * 100 >= 1 ? 1 : 2)} %`;
+    item.textContent = k === 0 ? "0 %" : `${Number((100 * s).toPrecision(2))} %`;
     g.appendChild(item);
   }
   g.hidden = false;
@@ -236,6 +238,22 @@ v3.simulate = () => startRun("/api/run", { seconds: Number($("run-seconds").valu
                                            preset: $("run-preset").value || null });
 v3.fold = (percent) => startRun("/api/fold", { percent });
 v3.play = setPlaying;
+// Frames per second the view can draw: for ``ms`` it shows the run's frames in a loop, one per
+// animation frame (each a full update of the sheet's vertices and colours plus a render).
+v3.benchmark = (ms) => new Promise((resolve) => {
+  setPlaying(false);
+  v3.benchmarking = true;
+  let n = 0;
+  const t0 = performance.now();
+  const loop = (now) => {
+    show((v3.index + 1) % v3.frames.length);
+    renderer.render(scene, camera);
+    n++;
+    if (now - t0 < ms) requestAnimationFrame(loop);
+    else { v3.benchmarking = false; resolve({ fps: (n * 1000) / (now - t0), frames: n, triangles: v3.topology.triangles.length / 3 }); }
+  };
+  requestAnimationFrame(loop);
+});
 v3.step = (n) => { setPlaying(false); show(v3.index + n); };
 // the canvas shrunk to 96 x 72 as one string of RGBA bytes: cheap to read, so a test can compare
 // what is on screen many times a second

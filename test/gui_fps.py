@@ -49,8 +49,8 @@ def main() -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     root = Path.cwd()
     with browser_editor(root, (CORPUS,) if CORPUS.is_dir() else (), viewport=(1700, 950)) as (page, _, _, _):
-        page.wait_for_function("document.querySelector(\".start-card[data-entry='example:catapult'] svg\")"
-                               ".dataset.lines > 0")
+        page.wait_for_function("[...document.querySelectorAll('.start-card svg')].every(s => s.dataset.lines !== undefined)",
+                               timeout=600_000)
         page.screenshot(path=str(args.out / "start_page.png"))
         open_entry(page, "example:catapult")
         catapult = run(page, 2.0, "fast", 120_000)

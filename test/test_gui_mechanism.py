@@ -101,6 +101,21 @@ def test_every_section_is_edited_in_the_page_with_the_build_problems(editor):
     fill(page, "[data-field='line-target_angle_deg']", "200")
     assert "target_angle_deg: fold angles lie in [-180, 180] deg" in page.inner_text("#status")
 
+    # a mechanical stop on key point e's z slide
+    click_at(page, 0.2, 0.0)
+    fill(page, "[data-field='kp-limit-z']", "0, 0.05")
+    assert session.doc["key_points"][4]["limits"] == {"z": [0.0, 0.05]}
+
+    tab(page, "simulation")
+    page.select_option("#sec-simulation-preset", "accurate")
+    idle(page)
+    fill(page, "#sec-simulation-timestep", "-1")
+    assert session.doc["simulation"] == {"preset": "accurate", "timestep": -1}
+    assert any(p.startswith("simulation.timestep") for p in shown_problems(page))
+    assert shown_problems(page) == build_problems(session)
+    fill(page, "#sec-simulation-timestep", "")
+    assert session.doc["simulation"] == {"preset": "accurate"}
+
     tab(page, "objects")
     fill(page, "#sec-objects-0-mass", "0.002")
     assert session.doc["objects"][0]["mass"] == 0.002

@@ -91,6 +91,12 @@ def test_sections_are_set_whole_and_refused_in_the_wrong_shape():
     session.apply("set_line_mechanics", {"index": 0, "target_angle_deg": -90, "stiffness": 0.5})
     line = session.pattern().lines[0]
     assert line.target_angle == pytest.approx(-np.pi / 2) and line.stiffness == 0.5
+    session.apply("set_key_point_limits", {"name": "v1", "axis": "z", "limits": [-0.01, 0.02]})
+    assert session.pattern(check=True).key_point("v1").limit("z") == (-0.01, 0.02)
+    with pytest.raises(EditError, match="does not move along"):
+        session.apply("set_key_point_limits", {"name": "v2", "axis": "z", "limits": [0.0, 0.01]})
+    session.apply("set_key_point_limits", {"name": "v1", "axis": "z", "limits": None})
+    assert "limits" not in session.doc["key_points"][0]
     session.apply("set_key_point_position", {"name": "v1", "position": [0.0, 0.01, 0.12]})
     assert session.pattern().key_point("v1").position == (0.0, 0.01, 0.12)
 

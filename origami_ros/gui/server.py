@@ -461,6 +461,7 @@ def _choices() -> dict:
     from ..model.presets import PRESETS as ACCURACY
     from ..motors.dynamixel import MODEL_NAMES
     from ..pattern.materials import PRESETS as MATERIALS
+    from ..pattern.simulation_section import RULES
     from ..pattern.tasks import TASK_KINDS
     from ..pattern.types import CONTACT_PAIRS
     from .session import PROFILE_PRESETS
@@ -469,6 +470,8 @@ def _choices() -> dict:
         "ok": True, "motor_models": list(MODEL_NAMES), "task_kinds": list(TASK_KINDS),
         "contact_pairs": list(CONTACT_PAIRS), "accuracy_presets": list(ACCURACY),
         "profile_presets": list(PROFILE_PRESETS),
+        "simulation": [{"key": key, "kind": rule.kind, "choices": list(rule.choices), "why": rule.why}
+                       for key, rule in RULES.items()],
         "materials": {name: {"areal_density": m.material.areal_density, "young": m.material.young,
                              "poisson": m.material.poisson, "thickness": m.material.thickness,
                              "loss_factor": m.material.loss_factor, "source": m.source}

@@ -457,9 +457,15 @@ class EditorSession:
         return notice
 
     def open_listed(self, path: Path, shown: str) -> str:
-        """Open a file from the editor's own list (the start page's examples and library), wherever it lies."""
+        """Open a file from the editor's own list (the start page's examples and library), wherever it lies.
+
+        The document then has no file: Save asks where to write it, so an example or a library's
+        file is never overwritten by accident.
+        """
         with _disk_errors("open", shown):
-            return self._load(Path(path), shown=shown, echo_content=True)
+            notice = self._load(Path(path), shown=shown, echo_content=True)
+        self.path = None
+        return notice
 
     def open_text(self, filename: str, text: str) -> str:
         """Open an uploaded file's content; the suffix of ``filename`` picks the format."""
@@ -1004,6 +1010,25 @@ class EditorSession:
         kp.pop("z", None)
         return f"key point {name} starts at ({', '.join(f'{v:g}' for v in kp['position'])})"
 
+    def set_key_point_limits(self, name: str, axis: str, limits: list | None = None) -> str:
+        """A mechanical stop on one of the key point's axes: [lower, upper] travel from its start, m; None: none."""
+        kp = self._kp(name)
+        if axis not in kp["axes"]:
+            raise EditError(f"key point '{name}' does not move along {axis!r}, so it takes no limit there")
+        current = dict(kp.get("limits") or {})
+        if limits is None:
+            current.pop(axis, None)
+        else:
+            if not isinstance(limits, (list, tuple)) or len(limits) != 2:
+                raise EditError("limits: expected lower, upper in metres")
+            current[axis] = [_coord(limits[0], "lower limit"), _coord(limits[1], "upper limit")]
+        if current:
+            kp["limits"] = current
+        else:
+            kp.pop("limits", None)
+        return f"key point {name}: " + (f"{axis} travels {current[axis][0]:g} to {current[axis][1]:g} m"
+                                         if axis in current else f"no limit along {axis}")
+
     def set_line_mechanics(self, index: int, stiffness: Any = "keep", damping: Any = "keep",
                            rest_angle_deg: Any = "keep", target_angle_deg: Any = "keep") -> str:
         """A crease's own stiffness (N/rad), damping (N s/rad), rest and target angles (deg); "" or None: the default."""
@@ -1143,6 +1168,6 @@ _COMMANDS: dict[str, Callable[..., str]] = {
         "add_actuator", "update_actuator", "delete_actuator", "add_line", "set_line", "delete_line",
         "add_panel", "rename_panel", "delete_panel", "add_object", "update_object", "move_object",
         "delete_object", "set_name", "new", "undo", "redo", "set_section", "set_key_point_position",
-        "set_line_mechanics", "profile_preset", "load_design",
+        "set_line_mechanics", "profile_preset", "load_design", "set_key_point_limits",
     )
 }

@@ -403,6 +403,13 @@ function renderInspector() {
       const p = v === "" ? null : v.split(/[\s,;]+/).filter((t) => t !== "").map(Number);
       command("set_key_point_position", { name: kp.name, position: p });
     }, { "data-field": "kp-position", class: "wide" }));
+    for (const a of kp.axes) {
+      const lim = (kp.limits || {})[a];
+      row(box, field(`stop along ${a}: lower, upper travel (m; empty: none)`, lim ? lim.join(", ") : "", (v) => {
+        const p = v === "" ? null : v.split(/[\s,;]+/).filter((t) => t !== "").map(Number);
+        command("set_key_point_limits", { name: kp.name, axis: a, limits: p });
+      }, { "data-field": `kp-limit-${a}`, class: "wide" }));
+    }
     const axesRow = row(box, "Allowed axes: ");
     for (const a of ["x", "y", "z"]) {
       const label = document.createElement("label");

@@ -45,6 +45,7 @@ const SPECS = {
       ["friction", "number", "friction"], ["free", "bool", "free to move"]],
   },
   merge: { title: "Merges", groups: true },
+  simulation: { title: "Simulation", mapping: true, fields: () => simulationFields() },
   profile: { title: "Profile", timeline: true },
   material: {
     title: "Material", mapping: true,
@@ -71,8 +72,20 @@ const SPECS = {
 };
 mech.specs = SPECS;
 
+// the simulation section's keys, from the rules the file reader checks them by
+function simulationFields() {
+  return ((mech.choices || {}).simulation || []).map((r) => {
+    const label = r.why ? `${r.key} (${r.why.split(";")[0]})` : r.key;
+    if (r.kind === "choice") return [r.key, `select:sim.${r.key}`, label];
+    if (r.kind === "flag") return [r.key, "select:flag", label];
+    return [r.key, r.kind === "vector" ? "vec" : "number", label];
+  });
+}
+
 function options(kind) {
   const c = mech.choices || {};
+  if (kind === "flag") return ["", "true", "false"];
+  if (kind.startsWith("sim.")) return [""].concat(((c.simulation || []).find((r) => `sim.${r.key}` === kind) || {}).choices || []);
   if (kind === "axes") return ["x", "y", "z"];
   if (kind === "shapes") return ["sphere", "box"];
   if (kind === "material_names") return [""].concat(Object.keys(c.materials || {}));
@@ -87,10 +100,11 @@ function input(kind, value, onCommit, id) {
     el = document.createElement("select");
     const opts = options(kind.slice(7));
     for (const o of opts.includes(value) || value === undefined ? opts : opts.concat([value])) {
-      const op = document.createElement("option"); op.value = o; op.textContent = o === "" ? "(values)" : o; el.appendChild(op);
+      const op = document.createElement("option"); op.value = o; op.textContent = o === "" ? "(not set)" : o; el.appendChild(op);
     }
-    el.value = value === undefined ? opts[0] : value;
-    el.onchange = () => onCommit(el.value);
+    el.value = value === undefined ? opts[0] : String(value);
+    // a flag goes back as true/false, an empty choice as "not set"
+    el.onchange = () => onCommit(el.value === "" ? null : kind === "select:flag" ? el.value === "true" : el.value);
   } else if (kind.startsWith("bool")) {
     // absent: the file's default, on unless the kind says "bool:off"
     el = document.createElement("input"); el.type = "checkbox"; el.checked = value === undefined ? kind !== "bool:off" : !!value;
@@ -150,7 +164,7 @@ function renderList(box, section, spec) {
 
 function renderMapping(box, section, spec) {
   const value = doc()[section] || {};
-  for (const [key, kind, text] of spec.fields) {
+  for (const [key, kind, text] of (typeof spec.fields === "function" ? spec.fields() : spec.fields)) {
     box.appendChild(labelled(text, input(kind, value[key], (v) => {
       let next = withField(value, key, v);
       if (section === "material" && key === "preset" && v) {

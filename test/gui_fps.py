@@ -12,6 +12,7 @@ a floor for a machine with a GPU. Not a test: nothing is asserted; the numbers g
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -22,6 +23,8 @@ from gui_browser import CORPUS, browser_editor, fill, idle  # noqa: E402
 
 BOX_PLEAT = "library0:origamisimulator/BoxPleatPyramid.fold"
 BENCH_MS = 4000
+# the benchmark is repeated on the same frames, as the load from other work on the machine varies
+REPEATS = 3
 
 
 def open_entry(page, entry_id: str, timeout_ms: int = 600_000) -> None:
@@ -37,7 +40,17 @@ def run(page, seconds: float, preset: str, timeout_ms: int) -> dict:
     page.select_option("#run-preset", preset)
     page.click("#run-start")
     page.wait_for_function("window.view3d.done && window.view3d.run !== null", timeout=timeout_ms)
-    return page.evaluate(f"window.view3d.benchmark({BENCH_MS})")
+    results = [page.evaluate(f"window.view3d.benchmark({BENCH_MS})") for _ in range(REPEATS)]
+    fps = sorted(r["fps"] for r in results)
+    size = page.evaluate("[document.getElementById('view3d').width, document.getElementById('view3d').height]")
+    return {"fps": fps, "triangles": results[0]["triangles"], "load": os.getloadavg()[0], "canvas": size}
+
+
+def say(name: str, result: dict, extra: str = "") -> None:
+    rates = ", ".join(f"{f:.1f}" for f in result["fps"])
+    print(f"{name}: {rates} fps (median {result['fps'][len(result['fps']) // 2]:.1f}) over {BENCH_MS / 1000:g} s each, "
+          f"{result['triangles']} triangles, canvas {result['canvas'][0]} x {result['canvas'][1]} px, "
+          f"load average {result['load']:.1f}{extra}", flush=True)
 
 
 def main() -> int:
@@ -54,8 +67,7 @@ def main() -> int:
         page.screenshot(path=str(args.out / "start_page.png"))
         open_entry(page, "example:catapult")
         catapult = run(page, 2.0, "fast", 120_000)
-        print(f"catapult: {catapult['fps']:.1f} fps over {catapult['frames']} frames "
-              f"({catapult['triangles']} triangles)", flush=True)
+        say("catapult", catapult)
         page.evaluate("window.view3d.step(-100000); window.view3d.step(40)")
         page.locator("#view3d-wrap").screenshot(path=str(args.out / "view3d_catapult.png"))
         page.screenshot(path=str(args.out / "editor_catapult.png"))
@@ -83,8 +95,8 @@ def main() -> int:
             start = time.perf_counter()
             open_entry(page, BOX_PLEAT)
             box = run(page, 0.05, "fast", 1_800_000)
-            print(f"BoxPleatPyramid: {box['fps']:.1f} fps over {box['frames']} frames ({box['triangles']} triangles); "
-                  f"open, build and 0.05 s of simulation took {time.perf_counter() - start:.0f} s", flush=True)
+            say("BoxPleatPyramid", box, f"; opening it, building it and 0.05 s of simulation took "
+                                        f"{time.perf_counter() - start:.0f} s")
             page.locator("#view3d-wrap").screenshot(path=str(args.out / "view3d_box_pleat.png"))
     return 0
 

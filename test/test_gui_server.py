@@ -337,7 +337,7 @@ def test_huge_integers_are_refused(unchanged, body):
     ("/api/command", b'{"op": "add_key_point", "args": 5}'), ("/api/command", b'{"op": "add_key_point", "args": ["xy"]}'),
     ("/api/command", b'{"op": 7, "args": {}}'), ("/api/save", b'{"path": ["a"]}'), ("/api/open", b'{"path": 5}'),
     ("/api/export_mjcf", b'{"path": {"a": 1}}'), ("/api/open_text", b'{"filename": "a.yaml", "text": 5}'),
-    ("/api/preview", b'{"seconds": "abc"}'),
+    ("/api/run", b'{"seconds": "abc"}'), ("/api/fold", b'{"percent": [50]}'), ("/api/sweep", b'{"side": 2.5}'),
 ])
 def test_malformed_json_is_refused(unchanged, route, body):
     reply = request(unchanged, "POST", route, body)
@@ -358,9 +358,9 @@ def test_a_body_cut_short_by_the_client_is_refused(unchanged):
 
 
 def test_an_unexpected_failure_is_a_json_500_not_a_dropped_connection(unchanged, monkeypatch):
-    def boom(self, seconds=None, **kwargs):
+    def boom(self, *args, **kwargs):
         raise RuntimeError("simulated bug")
 
-    monkeypatch.setattr(EditorSession, "preview", boom)
-    reply = post(unchanged, "/api/preview", {"seconds": 1})
-    assert reply.status == 500 and "/api/preview" in reply.error() and "RuntimeError" in reply.error()
+    monkeypatch.setattr(EditorSession, "runnable_pattern", boom)
+    reply = post(unchanged, "/api/run", {"seconds": 1})
+    assert reply.status == 500 and "/api/run" in reply.error() and "RuntimeError" in reply.error()

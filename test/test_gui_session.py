@@ -1,4 +1,4 @@
-"""The editor's server-side logic without a browser: edits, invariants, problems, files, preview."""
+"""The editor's server-side logic without a browser: edits, invariants, problems, files, runs."""
 
 from __future__ import annotations
 
@@ -196,18 +196,23 @@ def test_open_reports_import_problems(tmp_path):
     assert "problem" in notice and session.view()["problems"]
 
 
-def test_mjcf_export_and_preview_move(tmp_path):
+def test_mjcf_export_and_a_run_moves(tmp_path):
+    from origami_ros.gui.jobs import RunJob, simulate_work
+
     session = EditorSession(root=tmp_path)
     build_fig2(session)
     notice = session.export_mjcf(tmp_path / "fig2.xml")
     assert "exported" in notice and "<mujoco" in (tmp_path / "fig2.xml").read_text()
-    preview = session.preview(seconds=1.5, fps=8, width=160, height=120)
-    assert preview["stable"] and len(preview["frames"]) >= 8 and "ramps" in preview["note"]
-    assert preview["frames"][0] != preview["frames"][-1]
-    assert preview["objects"]["ball"][0] < 0.15  # the ball rolled off the lifted top panel toward the crease
+    pattern, note = session.runnable_pattern()
+    assert "ramps" in note and pattern.profile and not session.doc.get("profile")
+    job = RunJob("simulate", simulate_work(pattern, 1.5, None))
+    job.thread.join(timeout=60)
+    run = job.since(0)
+    assert run["stable"] and run["frame_count"] >= 60 and run["frames"][0]["vertices"] != run["frames"][-1]["vertices"]
+    assert run["objects"]["ball"][0] < 0.15  # the ball rolled off the lifted top panel toward the crease
     empty = EditorSession()
     with pytest.raises(PatternError):
-        empty.preview()
+        empty.runnable_pattern()
 
 
 def test_http_shell_answers_json():

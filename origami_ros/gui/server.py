@@ -336,9 +336,6 @@ class _Handler(BaseHTTPRequestHandler):
             elif path == "/api/mjcf":
                 self._body()
                 self._json({"ok": True, "xml": session.mjcf()})
-            elif path == "/api/preview":
-                seconds = _field(self._body(), "seconds", (int, float), None, "a number")
-                self._json({"ok": True, **session.preview(seconds)})
             elif path == "/api/open_library":
                 entry = self.server.library.entry(text(self._body(), "id"))
                 if entry is None:

@@ -1,8 +1,9 @@
 """The editor's state and every edit on it, with no HTTP: the server is a thin shell around this.
 
 The document is the pattern file's own mapping (what ``pattern_to_dict`` writes and
-``pattern_from_dict`` reads), so opening and saving are lossless and sections the editor does not
-draw (motors, merge, profile, task, simulation) pass through untouched. Every edit keeps the
+``pattern_from_dict`` reads), so opening and saving are lossless. The sheet (key points, lines,
+panels, objects) is edited item by item; every other section (motors, actuators, profile, merges,
+material, creases, task, effects, simulation) is set whole by ``set_section``. Every edit keeps the
 document consistent: lines join existing key points, no line is drawn twice, deleting a key point
 deletes what refers to it, names stay unique. Whether the pattern builds is a separate question,
 answered by ``EditorSession.view`` with the very problems ``origami build`` reports.
@@ -10,11 +11,9 @@ answered by ``EditorSession.view`` with the very problems ``origami build`` repo
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import copy
 import dataclasses
-import io
 import math
 import re
 import tempfile
@@ -39,7 +38,6 @@ LINE_STYLES = ("boundary", "mountain", "valley", "unassigned")
 DEFAULT_SPHERE = {"size": [0.01], "mass": 0.001, "friction": 0.8}
 DEFAULT_BOX = {"size": [0.01, 0.01, 0.01], "mass": 0.002, "friction": 0.8}
 DEFAULT_ACTUATOR_RANGE = [0.0, 0.05]
-PREVIEW_MAX_SECONDS = 5.0
 # The sections the page edits whole, and their shape in the file: a list of named entries, groups of
 # key point names, or one mapping.
 SECTION_SHAPES = {"motors": "list", "actuators": "list", "objects": "list", "profile": "list", "merge": "groups",
@@ -1108,7 +1106,7 @@ class EditorSession:
             return {"doc": doc, "problems": result.problems, "regions": result.regions, "valid": result.valid,
                     "can_undo": bool(self.undo_stack), "can_redo": bool(self.redo_stack), "path": self.path}
 
-    # --- preview -------------------------------------------------------------------------
+    # --- runs ------------------------------------------------------------------------------
     def runnable_pattern(self) -> tuple[CreasePattern, str]:
         """The pattern as built for a run, and a note: one with actuators but no profile gets
         ``default_profile`` (each actuator ramped to its top) so a run shows the fold; the document
@@ -1118,29 +1116,6 @@ class EditorSession:
             return (dataclasses.replace(pattern, profile=default_profile(pattern)),
                     "no profile in the pattern: the run ramps every actuator from its start to its top")
         return pattern, ""
-
-    def preview(self, seconds: float | None = None, fps: float = 15.0, width: int = 400, height: int = 300) -> dict:
-        """Simulate the pattern briefly and return PNG frames (base64) and a summary.
-
-        A pattern with actuators but no profile gets a ramp of each actuator from its start to the
-        top of its range, so the preview shows the fold; the saved pattern is not changed.
-        """
-        from ..sim import Simulation, run_episode
-        from ..sim.controllers import controller_for
-        from ..sim.render import Recorder
-
-        pattern, note = self.runnable_pattern()
-        seconds = min(float(seconds or pattern.task.seconds), PREVIEW_MAX_SECONDS)
-        sim = Simulation.from_pattern(pattern)
-        recorder = Recorder(sim, fps=fps, width=width, height=height)
-        try:
-            report = run_episode(sim, seconds, on_step=recorder.on_step, controller=controller_for(pattern))
-            frames = [_png_base64(f) for f in recorder.frames] or [_png_base64(recorder.snapshot())]
-        finally:
-            recorder.close()
-        objects = {name: [round(float(v), 4) for v in pos] for name, pos in report.objects.items()}
-        return {"frames": frames, "fps": fps, "seconds": report.seconds, "stable": report.stable,
-                "summary": report.summary(), "objects": objects, "note": note}
 
 
 def default_profile(pattern: CreasePattern) -> tuple[Keyframe, ...]:
@@ -1152,14 +1127,6 @@ def default_profile(pattern: CreasePattern) -> tuple[Keyframe, ...]:
         start[name] = min(max(0.0, lo), hi)
         top[name] = hi
     return (Keyframe(0.0, dict(start)), Keyframe(0.3, dict(start)), Keyframe(1.3, top))
-
-
-def _png_base64(frame: np.ndarray) -> str:
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(frame).save(buffer, format="PNG", optimize=False)
-    return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
 _COMMANDS: dict[str, Callable[..., str]] = {

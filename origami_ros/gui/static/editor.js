@@ -21,7 +21,6 @@ const ed = {
   ox: 120, oy: 520,         // screen position of the world origin
   pending: 0,               // requests in flight (tests wait for 0)
   queue: Promise.resolve(),
-  preview: null, playTimer: null, frame: 0,
 };
 window.editor = ed;
 window.editorRequest = (url, body) => request(url, body);

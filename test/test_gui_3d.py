@@ -46,6 +46,9 @@ def test_start_page_lists_examples_and_corpus_with_thumbnails(editor):
     assert "example:catapult" in cards and "example:walker" in cards
     if CORPUS.is_dir():
         assert "library0:origamisimulator/BoxPleatPyramid.fold" in cards
+        # a folded form is no crease pattern: its card says so before anyone clicks it
+        page.wait_for_selector(".start-card[data-entry='library0:fold/simple.fold'] .start-problem")
+        assert "folded form" in page.inner_text(".start-card[data-entry='library0:fold/simple.fold'] .start-problem")
     page.wait_for_function("document.querySelector(\".start-card[data-entry='example:catapult'] svg\").dataset.lines > 0")
     shot(page, "start_page")
     open_entry(page, "example:catapult")

@@ -151,7 +151,8 @@ def test_routes_list_the_library_run_fold_and_evaluate(served):
     server, session = served
     entries = get(server, "/api/library")["entries"]
     assert {"id": "library0:mine.yaml", "name": "mine.yaml", "source": "lib"} in entries
-    assert len(get(server, "/api/thumbnail?id=example:catapult")["lines"]) == 14
+    catapult_card = get(server, "/api/thumbnail?id=example:catapult")
+    assert len(catapult_card["lines"]) == 14 and catapult_card["problem"] == ""
     with pytest.raises(urllib.error.HTTPError) as refused:
         get(server, "/api/thumbnail?id=../../etc/passwd")
     assert refused.value.code == 404

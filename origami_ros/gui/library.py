@@ -39,17 +39,20 @@ def list_entries(library_dirs: tuple[Path, ...] = ()) -> list[Entry]:
     return entries
 
 
-def thumbnail(path: Path) -> list[list]:
-    """The pattern's lines in a unit square (y up), or [] when the file does not load."""
+def thumbnail(path: Path) -> tuple[list[list], str]:
+    """The pattern's lines in a unit square (y up), and "" or, when the file does not load, why not."""
     from ..pattern.formats import load_any
 
     try:
         pattern = load_any(path)
-    except (PatternError, OSError, ValueError, NotImplementedError):
-        return []
+    except PatternError as error:
+        # the first problem without the file's path (the card names the file already)
+        return [], error.problems[0].what if error.problems else str(error)
+    except (OSError, ValueError, NotImplementedError) as error:
+        return [], f"cannot be read: {type(error).__name__}"
     flat = {kp.name: kp.flat for kp in pattern.key_points}
     if not flat:
-        return []
+        return [], "no key points"
     xs = [p[0] for p in flat.values()]
     ys = [p[1] for p in flat.values()]
     span = max(max(xs) - min(xs), max(ys) - min(ys), 1e-9)
@@ -59,7 +62,7 @@ def thumbnail(path: Path) -> list[list]:
         style = "boundary" if ln.kind == "boundary" else ln.assignment
         rows.append([round((x0 - min(xs)) / span, 4), round((y0 - min(ys)) / span, 4),
                      round((x1 - min(xs)) / span, 4), round((y1 - min(ys)) / span, 4), style])
-    return rows
+    return rows, ""
 
 
 class Library:
@@ -70,7 +73,7 @@ class Library:
         self.library_dirs = tuple(Path(d) for d in library_dirs)
         self._lock = threading.Lock()
         self._entries: dict[str, Entry] | None = None
-        self._thumbnails: dict[str, list] = {}
+        self._thumbnails: dict[str, tuple[list, str]] = {}
 
     def _all(self) -> dict[str, Entry]:
         with self._lock:
@@ -84,8 +87,8 @@ class Library:
     def entry(self, entry_id: str) -> Entry | None:
         return self._all().get(entry_id)
 
-    def thumbnail(self, entry_id: str) -> list | None:
-        """The entry's thumbnail rows; None for an id not listed."""
+    def thumbnail(self, entry_id: str) -> tuple[list, str] | None:
+        """The entry's thumbnail rows and why it has none ("" when it has); None for an id not listed."""
         entry = self.entry(entry_id)
         if entry is None:
             return None

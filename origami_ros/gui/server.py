@@ -280,10 +280,10 @@ class _Handler(BaseHTTPRequestHandler):
             elif path == "/api/library":
                 self._json({"ok": True, "entries": server.library.listing()})
             elif path == "/api/thumbnail":
-                rows = server.library.thumbnail(query.get("id", ""))
-                if rows is None:
+                found = server.library.thumbnail(query.get("id", ""))
+                if found is None:
                     raise RequestRefused(HTTPStatus.NOT_FOUND, f"no library entry {_short(query.get('id', ''))!r}")
-                self._json({"ok": True, "id": query["id"], "lines": rows})
+                self._json({"ok": True, "id": query["id"], "lines": found[0], "problem": found[1]})
             elif path == "/api/run":
                 job = server.run_job
                 if job is None or str(job.id) != query.get("run", str(job.id)):

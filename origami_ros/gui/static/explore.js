@@ -131,7 +131,14 @@ async function startPage() {
       if (res.ok) { page.hidden = true; fitView(); }
     };
     list.appendChild(card);
-    fetch(`/api/thumbnail?id=${encodeURIComponent(e.id)}`).then((r) => r.json()).then((t) => drawThumb(thumb, t.lines || []));
+    fetch(`/api/thumbnail?id=${encodeURIComponent(e.id)}`).then((r) => r.json()).then((t) => {
+      drawThumb(thumb, t.lines || []);
+      if (t.problem) {
+        // what opening it would say, so a folded form or a broken file is known before the click
+        const why = document.createElement("div"); why.className = "hint start-problem"; why.textContent = t.problem;
+        card.appendChild(why); card.title = t.problem;
+      }
+    });
   }
   page.hidden = false;
 }

@@ -157,6 +157,8 @@ def test_design_slider_then_evaluate_equals_origami_evaluate(editor):
 
 def test_sweep_shows_progress_and_a_heatmap_whose_cells_load_their_design(editor):
     page, session, server, _ = editor
+    open_entry(page, "example:catapult")  # the sliders follow the opened file's design
+    assert page.input_value("#design-fold_angle_deg-value") == "160"
     fill(page, "#sweep-side", "2")
     page.click("#sweep-start")
     page.wait_for_selector("body[data-sweep-done]", state="attached", timeout=120_000)
@@ -169,3 +171,4 @@ def test_sweep_shows_progress_and_a_heatmap_whose_cells_load_their_design(editor
     (theta_lo, theta_hi), (length_lo, _) = CATAPULT.bounds
     until(lambda: session.doc.get("metadata", {}).get("design") == {"fold_angle_deg": theta_hi, "arm_length_m": length_lo},
           "the clicked cell's design to load")
+    assert float(page.input_value("#design-fold_angle_deg-value")) == theta_hi

@@ -96,6 +96,7 @@ function setView(view) {
   $("btn-redo").disabled = !view.can_redo;
   render();
   if (window.mechanism) mechanism.render();
+  if (window.explore && explore.sync) explore.sync(doc);
 }
 
 // ---------------------------------------------------------------- lookups

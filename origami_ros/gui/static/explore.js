@@ -156,6 +156,21 @@ function drawThumb(svg, lines) {
   svg.dataset.lines = lines.length;
 }
 
+// the sliders follow the design the open pattern was generated at (its metadata says), so
+// opening the shipped catapult puts them where its file is
+explore.sync = function (d) {
+  const design = ((d || {}).metadata || {}).design;
+  const family = ((mechanism.choices || {}).designs || {})[explore.family];
+  if (!design || !family) return;
+  for (const p of family.parameters) {
+    const v = design[p.name];
+    if (typeof v !== "number" || v === explore.values[p.name]) continue;
+    explore.values[p.name] = v;
+    const slider = document.getElementById(`design-${p.name}`), box = document.getElementById(`design-${p.name}-value`);
+    if (slider) slider.value = v;
+    if (box && document.activeElement !== box) box.value = v;
+  }
+};
 explore.startPage = startPage;
 explore.init = function (choices) {
   designControls(choices);

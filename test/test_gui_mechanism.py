@@ -60,6 +60,16 @@ def test_every_section_is_edited_in_the_page_with_the_build_problems(editor):
     idle(page)
     assert shown_problems(page) == build_problems(session)
     assert any("motor 'motor1'" in p and "at least one key point" in p for p in shown_problems(page))
+    # a key point fixed to the horn by picking the motor in its inspector
+    tool(page, "select")
+    click_at(page, 0.2, 0.0)
+    page.select_option("[data-field='kp-carrier']", "motor1")
+    idle(page)
+    assert session.doc["motors"][0]["carries"] == ["e"] and session.doc["key_points"][4]["axes"] == []
+    assert [a["name"] for a in session.doc["actuators"]] == ["lift_f"]  # e's actuator went with its axes
+    page.click("#btn-undo")
+    idle(page)
+    assert session.doc["motors"][0]["carries"] == [] and len(session.doc["actuators"]) == 2
     fill(page, "#sec-motors-0-carries", "f, nowhere")
     assert "motor 'motor1': carries unknown key point 'nowhere'" in shown_problems(page)
     page.select_option("#sec-motors-0-model", "ideal")

@@ -97,6 +97,10 @@ def test_sections_are_set_whole_and_refused_in_the_wrong_shape():
         session.apply("set_key_point_limits", {"name": "v2", "axis": "z", "limits": [0.0, 0.01]})
     session.apply("set_key_point_limits", {"name": "v1", "axis": "z", "limits": None})
     assert "limits" not in session.doc["key_points"][0]
+    with pytest.raises(EditError, match="there is no motor 'nobody'"):
+        session.apply("set_carrier", {"name": "v5", "motor": "nobody"})
+    session.apply("set_carrier", {"name": "v2", "motor": "left_motor"})  # moved from the right motor's horn
+    assert [m.carries for m in session.pattern().motors] == [("v6", "v7", "v8", "v2"), ("v3", "v4")]
     session.apply("set_key_point_position", {"name": "v1", "position": [0.0, 0.01, 0.12]})
     assert session.pattern().key_point("v1").position == (0.0, 0.01, 0.12)
 

@@ -1008,6 +1008,27 @@ class EditorSession:
         kp.pop("z", None)
         return f"key point {name} starts at ({', '.join(f'{v:g}' for v in kp['position'])})"
 
+    def set_carrier(self, name: str, motor: str | None = None) -> str:
+        """Fix the key point to ``motor``'s horn (None: to no motor). A carried key point moves only
+        with the horn, so it loses its own axes, and the actuators that drove them."""
+        kp = self._kp(name)
+        if motor is not None:
+            self._named("motors", motor, "motor")
+        for m in self.doc.get("motors", []):
+            if name in m["carries"] and m["name"] != motor:
+                m["carries"] = [k for k in m["carries"] if k != name]
+        if motor is None:
+            return f"key point {name} is carried by no motor"
+        carrier = self._named("motors", motor, "motor")
+        if name not in carrier["carries"]:
+            carrier["carries"] = list(carrier["carries"]) + [name]
+        kp["axes"] = []
+        kp.pop("limits", None)
+        dropped = [a["name"] for a in self.doc.get("actuators", []) if a["key_point"] == name]
+        for act in dropped:
+            self._drop_control(act, "actuators")
+        return f"key point {name} is carried by {motor}" + (f" (removed actuator {', '.join(dropped)})" if dropped else "")
+
     def set_key_point_limits(self, name: str, axis: str, limits: list | None = None) -> str:
         """A mechanical stop on one of the key point's axes: [lower, upper] travel from its start, m; None: none."""
         kp = self._kp(name)
@@ -1135,6 +1156,6 @@ _COMMANDS: dict[str, Callable[..., str]] = {
         "add_actuator", "update_actuator", "delete_actuator", "add_line", "set_line", "delete_line",
         "add_panel", "rename_panel", "delete_panel", "add_object", "update_object", "move_object",
         "delete_object", "set_name", "new", "undo", "redo", "set_section", "set_key_point_position",
-        "set_line_mechanics", "profile_preset", "load_design", "set_key_point_limits",
+        "set_line_mechanics", "profile_preset", "load_design", "set_key_point_limits", "set_carrier",
     )
 }

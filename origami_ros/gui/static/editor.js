@@ -410,6 +410,17 @@ function renderInspector() {
         command("set_key_point_limits", { name: kp.name, axis: a, limits: p });
       }, { "data-field": `kp-limit-${a}`, class: "wide" }));
     }
+    if ((d.motors || []).length) {
+      // fixing a key point to a motor's horn by picking the motor (instead of typing its name into carries)
+      const pickMotor = document.createElement("select");
+      pickMotor.setAttribute("data-field", "kp-carrier");
+      for (const name of [""].concat(d.motors.map((m) => m.name))) {
+        const o = document.createElement("option"); o.value = name; o.textContent = name || "(no motor)"; pickMotor.appendChild(o);
+      }
+      pickMotor.value = motorOf(kp.name) || "";
+      pickMotor.onchange = () => command("set_carrier", { name: kp.name, motor: pickMotor.value || null });
+      row(box, "carried by ", pickMotor);
+    }
     const axesRow = row(box, "Allowed axes: ");
     for (const a of ["x", "y", "z"]) {
       const label = document.createElement("label");

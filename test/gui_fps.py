@@ -73,6 +73,11 @@ def main() -> int:
         page.screenshot(path=str(args.out / "editor_catapult.png"))
         page.click("#mech-tabs button[data-section='motors']")
         page.locator("aside").screenshot(path=str(args.out / "mechanism_motors.png"))
+        page.click("#sec-motors-add")  # a motor carrying nothing yet: the build's problem, one line
+        idle(page)
+        page.locator("aside").screenshot(path=str(args.out / "mechanism_problem.png"))
+        page.click("#btn-undo")
+        idle(page)
         page.click("#mech-tabs button[data-section='profile']")
         page.locator("#mech-body").screenshot(path=str(args.out / "mechanism_profile.png"))
         page.select_option("#design-preset", "fast")

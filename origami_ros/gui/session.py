@@ -1027,7 +1027,8 @@ class EditorSession:
         dropped = [a["name"] for a in self.doc.get("actuators", []) if a["key_point"] == name]
         for act in dropped:
             self._drop_control(act, "actuators")
-        return f"key point {name} is carried by {motor}" + (f" (removed actuator {', '.join(dropped)})" if dropped else "")
+        note = f" (removed actuator {', '.join(dropped)})" if dropped else ""
+        return f"key point {name} is carried by {motor}{note}"
 
     def set_key_point_limits(self, name: str, axis: str, limits: list | None = None) -> str:
         """A mechanical stop on one of the key point's axes: [lower, upper] travel from its start, m; None: none."""
@@ -1050,7 +1051,9 @@ class EditorSession:
 
     def set_line_mechanics(self, index: int, stiffness: Any = "keep", damping: Any = "keep",
                            rest_angle_deg: Any = "keep", target_angle_deg: Any = "keep") -> str:
-        """A crease's own stiffness (N/rad), damping (N s/rad), rest and target angles (deg); "" or None: the default."""
+        """A crease's own stiffness (N/rad), damping (N s/rad), rest and target angles (deg).
+
+        "keep" leaves a value as it is; "" or None removes it, so the pattern's crease defaults apply."""
         ln = self._line(index)
         if ln["kind"] != "crease":
             raise EditError(f"lines[{index}] ({ln['from']}-{ln['to']}) is a boundary: only creases fold")

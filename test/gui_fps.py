@@ -75,6 +75,7 @@ def main() -> int:
         page.locator("aside").screenshot(path=str(args.out / "mechanism_motors.png"))
         page.click("#sec-motors-add")  # a motor carrying nothing yet: the build's problem, one line
         idle(page)
+        page.eval_on_selector("aside", "(a) => { a.scrollTop = 0; }")
         page.locator("aside").screenshot(path=str(args.out / "mechanism_problem.png"))
         page.click("#btn-undo")
         idle(page)

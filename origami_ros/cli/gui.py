@@ -40,7 +40,8 @@ def cmd_gui(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add gui to the ``origami`` parser."""
-    p = sub.add_parser("gui", help="edit a crease pattern in the browser (served on 127.0.0.1)")
+    p = sub.add_parser("gui", help="design a mechanism in the browser: draw it, edit every section, watch it "
+                                   "move in 3D, fold it, explore a design (served on 127.0.0.1)")
     p.add_argument("pattern", nargs="?", help="a pattern file or built-in example to open (default: a new one)")
     p.add_argument("--port", type=values.TCP_PORT, default=8765, help="port on 127.0.0.1 (default 8765; 0 picks a free one)")
     p.add_argument("--root", default=".",

@@ -177,7 +177,12 @@ async function poll(runId) {
     v3.frames.push(...out.frames);
     $("run-scrub").max = Math.max(0, v3.frames.length - 1);
     $("run-scrub").disabled = v3.frames.length === 0;
-    if (first && v3.frames.length) { fitCamera(v3.frames[0]); show(0); if (v3.autoplay) setPlaying(true); }
+    if (first && v3.frames.length) {
+      // the camera frames a new sheet, and stays where the user put it for another run of the same one
+      const sheetId = `${v3.topology.pattern}:${v3.topology.vertex_count}`;
+      if (v3.framed !== sheetId) { fitCamera(v3.frames[0]); v3.framed = sheetId; }
+      show(0); setPlaying(true);
+    }
     if (out.done) {
       v3.done = true; v3.result = out;
       document.body.dataset.runFrames = v3.frames.length;
@@ -227,7 +232,6 @@ async function startRun(url, body) {
   $("run-summary").textContent = "";
   const out = await window.editorRequest(url, body);
   if (!out.ok) { verdict(out.error || "the run did not start", false); return out; }
-  v3.autoplay = true;
   v3.run = out.run;
   if (out.note) $("run-summary").textContent = out.note;
   poll(out.run);

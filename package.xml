@@ -31,7 +31,6 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-imageio</exec_depend>
-  <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <!-- rosdep installs these three with pip (their keys are pip keys on Debian and Ubuntu) -->
   <exec_depend>python3-mujoco-pip</exec_depend>

@@ -265,4 +265,5 @@ def test_the_catapult_built_from_scratch_throws_like_the_shipped_one(editor, tmp
     mine, shipped = load_pattern(saved), load_pattern(patterns_dir() / "catapult.yaml")
     assert mine.profile == shipped.profile and mine.motors == shipped.motors and mine.task == shipped.task
     distance, reference = _throw(mine), _throw(shipped)
+    print(f"the catapult built in the page throws {distance:.5f} m, the shipped file {reference:.5f} m")
     assert math.isclose(distance, reference, rel_tol=0.01), f"{distance} m against the shipped {reference} m"

@@ -86,7 +86,8 @@ function build(topology) {
     content.add(mesh); objects.push(mesh);
   }
   for (const m of topology.motors) {
-    // the motor's body along its axis at the pivot, and its horn, which turns with the joint
+    // the motor's body along its axis at the pivot, and its horn, which turns with the joint (drawn
+    // only: sizes about a Dynamixel XL430's 28.5 x 34 mm face; the model's horn is in the MJCF)
     const body = new THREE.Mesh(new THREE.CylinderGeometry(0.012, 0.012, 0.034, 20),
       new THREE.MeshLambertMaterial({ color: 0x555a66 }));
     body.position.set(...m.pivot);

@@ -1,8 +1,9 @@
 """The editor's state and every edit on it, with no HTTP: the server is a thin shell around this.
 
 The document is the pattern file's own mapping (what ``pattern_to_dict`` writes and
-``pattern_from_dict`` reads), so opening and saving are lossless and sections the editor does not
-draw (motors, merge, profile, task, simulation) pass through untouched. Every edit keeps the
+``pattern_from_dict`` reads), so opening and saving are lossless. The sheet (key points, lines,
+panels, objects) is edited item by item; every other section (motors, actuators, profile, merges,
+material, creases, task, effects, simulation) is set whole by ``set_section``. Every edit keeps the
 document consistent: lines join existing key points, no line is drawn twice, deleting a key point
 deletes what refers to it, names stay unique. Whether the pattern builds is a separate question,
 answered by ``EditorSession.view`` with the very problems ``origami build`` reports.
@@ -10,11 +11,9 @@ answered by ``EditorSession.view`` with the very problems ``origami build`` repo
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import copy
 import dataclasses
-import io
 import math
 import re
 import tempfile
@@ -39,7 +38,13 @@ LINE_STYLES = ("boundary", "mountain", "valley", "unassigned")
 DEFAULT_SPHERE = {"size": [0.01], "mass": 0.001, "friction": 0.8}
 DEFAULT_BOX = {"size": [0.01, 0.01, 0.01], "mass": 0.002, "friction": 0.8}
 DEFAULT_ACTUATOR_RANGE = [0.0, 0.05]
-PREVIEW_MAX_SECONDS = 5.0
+# The sections the page edits whole, and their shape in the file: a list of named entries, groups of
+# key point names, or one mapping.
+SECTION_SHAPES = {"motors": "list", "actuators": "list", "objects": "list", "profile": "list", "merge": "groups",
+                  "material": "mapping", "creases": "mapping", "task": "mapping", "effects": "mapping",
+                  "simulation": "mapping"}
+NAMED_SECTIONS = ("motors", "actuators", "objects")
+PROFILE_PRESETS = ("catapult_throw",)
 
 
 class EditError(ValueError):
@@ -209,7 +214,7 @@ def _fresh(taken: set[str], make: Callable[[int], str]) -> str:
 # ---------------------------------------------------------------------------------------------
 # Problems -> the items they are about (``Problem.refs``), so the page can highlight them where they are
 _REF_LISTS = {"line": "lines", "key_point": "key_points", "panel": "panels", "object": "objects",
-              "actuator": "actuators"}
+              "actuator": "actuators", "motor": "motors"}
 
 
 def describe_problem(problem: Problem) -> dict:
@@ -447,6 +452,17 @@ class EditorSession:
             self._record()
             self.doc = doc
             self.path = str(path)
+        return notice
+
+    def open_listed(self, path: Path, shown: str) -> str:
+        """Open a file from the editor's own list (the start page's examples and library), wherever it lies.
+
+        The document then has no file: Save asks where to write it, so an example or a library's
+        file is never overwritten by accident.
+        """
+        with _disk_errors("open", shown):
+            notice = self._load(Path(path), shown=shown, echo_content=True)
+        self.path = None
         return notice
 
     def open_text(self, filename: str, text: str) -> str:
@@ -944,6 +960,153 @@ class EditorSession:
             note = " (and the task that watched it)"
         return f"deleted object {name}{note}"
 
+    # --- the mechanism: every other section, edited whole ---------------------------------
+    def set_section(self, section: str, value: Any) -> str:
+        """Replace one section of the document (motors, profile, material, task, ...) with ``value``.
+
+        ``value`` is the section as the pattern file writes it (``pattern_to_dict``: degrees where the
+        file has ``_deg`` keys); null or empty removes the section. Only its shape is checked here (a
+        list of mappings, a mapping): whether the pattern builds is shown as the problems
+        ``origami build`` reports, so a half-finished motor stays in the page to be finished.
+        """
+        if section not in SECTION_SHAPES:
+            raise EditError(f"the editor sets the sections {', '.join(SECTION_SHAPES)}, not {section!r}")
+        shape = SECTION_SHAPES[section]
+        if value in (None, [], {}):
+            self.doc.pop(section, None)
+            return f"removed {section}"
+        if shape == "list" and not (isinstance(value, list) and all(isinstance(v, dict) for v in value)):
+            raise EditError(f"{section}: expected a list of entries, got {_shown(value)}")
+        if shape == "groups" and not (isinstance(value, list) and all(
+                isinstance(g, list) and all(isinstance(k, str) for k in g) for g in value)):
+            raise EditError(f"{section}: expected groups of key point names, got {_shown(value)}")
+        if shape == "mapping" and not isinstance(value, dict):
+            raise EditError(f"{section}: expected a mapping, got {_shown(value)}")
+        if section in NAMED_SECTIONS:
+            names = [v.get("name") for v in value]
+            if any(not isinstance(n, str) or not n for n in names):
+                raise EditError(f"{section}: every entry needs a name")
+            if len(set(names)) != len(names):
+                raise EditError(f"{section}: two entries share a name")
+        if section in ("motors", "actuators"):
+            other = "actuators" if section == "motors" else "motors"
+            clash = {v["name"] for v in value} & {c["name"] for c in self.doc.get(other, [])}
+            if clash:
+                raise EditError(f"an actuator and a motor may not share the name '{sorted(clash)[0]}'")
+        self.doc[section] = copy.deepcopy(value)
+        return f"updated {section}"
+
+    def set_key_point_position(self, name: str, position: list | None = None) -> str:
+        """The key point's start position (x, y, z) in metres, for designs that start folded; None: flat."""
+        kp = self._kp(name)
+        if position is None:
+            kp.pop("position", None)
+            return f"key point {name} starts flat"
+        if not isinstance(position, (list, tuple)) or len(position) != 3:
+            raise EditError("position: expected x, y, z in metres")
+        kp["position"] = [_coord(v, f"position {axis}") for v, axis in zip(position, AXES)]
+        kp.pop("z", None)
+        return f"key point {name} starts at ({', '.join(f'{v:g}' for v in kp['position'])})"
+
+    def set_carrier(self, name: str, motor: str | None = None) -> str:
+        """Fix the key point to ``motor``'s horn (None: to no motor). A carried key point moves only
+        with the horn, so it loses its own axes, and the actuators that drove them."""
+        kp = self._kp(name)
+        if motor is not None:
+            self._named("motors", motor, "motor")
+        for m in self.doc.get("motors", []):
+            if name in m["carries"] and m["name"] != motor:
+                m["carries"] = [k for k in m["carries"] if k != name]
+        if motor is None:
+            return f"key point {name} is carried by no motor"
+        carrier = self._named("motors", motor, "motor")
+        if name not in carrier["carries"]:
+            carrier["carries"] = list(carrier["carries"]) + [name]
+        kp["axes"] = []
+        kp.pop("limits", None)
+        dropped = [a["name"] for a in self.doc.get("actuators", []) if a["key_point"] == name]
+        for act in dropped:
+            self._drop_control(act, "actuators")
+        note = f" (removed actuator {', '.join(dropped)})" if dropped else ""
+        return f"key point {name} is carried by {motor}{note}"
+
+    def set_key_point_limits(self, name: str, axis: str, limits: list | None = None) -> str:
+        """A mechanical stop on one of the key point's axes: [lower, upper] travel from its start, m; None: none."""
+        kp = self._kp(name)
+        if axis not in kp["axes"]:
+            raise EditError(f"key point '{name}' does not move along {axis!r}, so it takes no limit there")
+        current = dict(kp.get("limits") or {})
+        if limits is None:
+            current.pop(axis, None)
+        else:
+            if not isinstance(limits, (list, tuple)) or len(limits) != 2:
+                raise EditError("limits: expected lower, upper in metres")
+            current[axis] = [_coord(limits[0], "lower limit"), _coord(limits[1], "upper limit")]
+        if current:
+            kp["limits"] = current
+        else:
+            kp.pop("limits", None)
+        return f"key point {name}: " + (f"{axis} travels {current[axis][0]:g} to {current[axis][1]:g} m"
+                                         if axis in current else f"no limit along {axis}")
+
+    def set_line_mechanics(self, index: int, stiffness: Any = "keep", damping: Any = "keep",
+                           rest_angle_deg: Any = "keep", target_angle_deg: Any = "keep") -> str:
+        """A crease's own stiffness (N/rad), damping (N s/rad), rest and target angles (deg).
+
+        "keep" leaves a value as it is; "" or None removes it, so the pattern's crease defaults apply."""
+        ln = self._line(index)
+        if ln["kind"] != "crease":
+            raise EditError(f"lines[{index}] ({ln['from']}-{ln['to']}) is a boundary: only creases fold")
+        for key, value in (("stiffness", stiffness), ("damping", damping), ("rest_angle_deg", rest_angle_deg),
+                           ("target_angle_deg", target_angle_deg)):
+            if value == "keep":
+                continue
+            if value in (None, ""):
+                ln.pop(key, None)
+            elif key.endswith("_deg"):
+                angle = _number(value, key)
+                if not -180.0 <= angle <= 180.0:
+                    raise EditError(f"{key}: fold angles lie in [-180, 180] deg, got {angle:g}")
+                ln[key] = angle
+            else:
+                ln[key] = _number(value, key, non_negative=True)
+        return f"updated crease lines[{index}] ({ln['from']}-{ln['to']})"
+
+    def profile_preset(self, preset: str) -> str:
+        """Replace the profile with a named preset (``PROFILE_PRESETS``), for every motor of the pattern."""
+        from ..motors.throw import CATAPULT_THROW
+        from ..sim.profile import ramp_keyframes
+
+        if preset not in PROFILE_PRESETS:
+            raise EditError(f"profile preset: one of {', '.join(PROFILE_PRESETS)}, got {preset!r}")
+        motors = [m.get("name") for m in self.doc.get("motors", [])]
+        if not motors:
+            raise EditError("the catapult throw turns motors: add the motors first")
+        frames = ramp_keyframes({name: CATAPULT_THROW.angle_rad for name in motors}, CATAPULT_THROW.speed_rad_s)
+        try:  # written as the file writes it (degrees that read back as exactly these radians)
+            pattern = pattern_from_dict(copy.deepcopy(self.doc), check=False)
+            self.doc["profile"] = pattern_to_dict(dataclasses.replace(pattern, profile=frames))["profile"]
+        except PatternError:  # the rest does not parse yet: plain degrees
+            self.doc["profile"] = [{"t": float(k.time), "targets": {n: math.degrees(v) for n, v in k.targets.items()}}
+                                   for k in frames]
+        return (f"profile: every motor turns {math.degrees(CATAPULT_THROW.angle_rad):g} deg at "
+                f"{CATAPULT_THROW.speed_rad_s:g} rad/s")
+
+    def load_design(self, family: str, values: dict | None = None) -> str:
+        """Regenerate the pattern from a registry design (``designs.registry``) at ``values``; undoable."""
+        from ..designs.registry import DESIGNS
+
+        if family not in DESIGNS:
+            raise EditError(f"no design family '{family}' (known: {', '.join(DESIGNS)})")
+        entry = DESIGNS[family]
+        try:
+            design = entry.design(values or {})
+        except ValueError as error:
+            raise EditError(str(error)) from None
+        self.doc = pattern_to_dict(entry.build(**design))
+        self.path = None
+        return f"{family} at " + ", ".join(f"{k} = {v:g}" for k, v in design.items())
+
     # --- the whole pattern ---------------------------------------------------------------
     def set_name(self, name: str) -> str:
         self.doc["name"] = _check_name(name, "pattern name")
@@ -967,33 +1130,16 @@ class EditorSession:
             return {"doc": doc, "problems": result.problems, "regions": result.regions, "valid": result.valid,
                     "can_undo": bool(self.undo_stack), "can_redo": bool(self.redo_stack), "path": self.path}
 
-    # --- preview -------------------------------------------------------------------------
-    def preview(self, seconds: float | None = None, fps: float = 15.0, width: int = 400, height: int = 300) -> dict:
-        """Simulate the pattern briefly and return PNG frames (base64) and a summary.
-
-        A pattern with actuators but no profile gets a ramp of each actuator from its start to the
-        top of its range, so the preview shows the fold; the saved pattern is not changed.
-        """
-        from ..sim import Simulation, run_episode
-        from ..sim.controllers import controller_for
-        from ..sim.render import Recorder
-
+    # --- runs ------------------------------------------------------------------------------
+    def runnable_pattern(self) -> tuple[CreasePattern, str]:
+        """The pattern as built for a run, and a note: one with actuators but no profile gets
+        ``default_profile`` (each actuator ramped to its top) so a run shows the fold; the document
+        is not changed. PatternError when it does not build."""
         pattern = self.pattern(check=True)
-        note = ""
         if not pattern.profile and (pattern.actuators or pattern.motors):
-            pattern = dataclasses.replace(pattern, profile=default_profile(pattern))
-            note = "no profile in the pattern: the preview ramps every actuator from its start to its top"
-        seconds = min(float(seconds or pattern.task.seconds), PREVIEW_MAX_SECONDS)
-        sim = Simulation.from_pattern(pattern)
-        recorder = Recorder(sim, fps=fps, width=width, height=height)
-        try:
-            report = run_episode(sim, seconds, on_step=recorder.on_step, controller=controller_for(pattern))
-            frames = [_png_base64(f) for f in recorder.frames] or [_png_base64(recorder.snapshot())]
-        finally:
-            recorder.close()
-        objects = {name: [round(float(v), 4) for v in pos] for name, pos in report.objects.items()}
-        return {"frames": frames, "fps": fps, "seconds": report.seconds, "stable": report.stable,
-                "summary": report.summary(), "objects": objects, "note": note}
+            return (dataclasses.replace(pattern, profile=default_profile(pattern)),
+                    "no profile in the pattern: the run ramps every actuator from its start to its top")
+        return pattern, ""
 
 
 def default_profile(pattern: CreasePattern) -> tuple[Keyframe, ...]:
@@ -1007,19 +1153,12 @@ def default_profile(pattern: CreasePattern) -> tuple[Keyframe, ...]:
     return (Keyframe(0.0, dict(start)), Keyframe(0.3, dict(start)), Keyframe(1.3, top))
 
 
-def _png_base64(frame: np.ndarray) -> str:
-    from PIL import Image
-
-    buffer = io.BytesIO()
-    Image.fromarray(frame).save(buffer, format="PNG", optimize=False)
-    return base64.b64encode(buffer.getvalue()).decode("ascii")
-
-
 _COMMANDS: dict[str, Callable[..., str]] = {
     name: getattr(EditorSession, name) for name in (
         "add_key_point", "move_key_point", "delete_key_point", "rename_key_point", "set_axes", "set_key_point",
         "add_actuator", "update_actuator", "delete_actuator", "add_line", "set_line", "delete_line",
         "add_panel", "rename_panel", "delete_panel", "add_object", "update_object", "move_object",
-        "delete_object", "set_name", "new", "undo", "redo",
+        "delete_object", "set_name", "new", "undo", "redo", "set_section", "set_key_point_position",
+        "set_line_mechanics", "profile_preset", "load_design", "set_key_point_limits", "set_carrier",
     )
 }

@@ -33,6 +33,8 @@
   <exec_depend>python3-imageio</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <!-- rosdep installs these three with pip (their keys are pip keys on Debian and Ubuntu) -->
   <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>python3-triangle-pip</exec_depend>
@@ -42,13 +44,15 @@
   <exec_depend>dynamixel_sdk</exec_depend>
   <exec_depend>python3-serial</exec_depend>
   <!-- cma (CMA-ES, origami_ros/optimize) has no rosdep key: install it with pip at the version in
-       requirements.txt (see README, "With a full ROS install"). -->
+       requirements.txt (see README, "With a full ROS install"). So has rosbags (rosbag2 bags,
+       origami_ros/experiments): pip, the same way. -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-setuptools</test_depend>
-  <!-- playwright (the editor's browser tests, skipped without it) has no rosdep key: pip. -->
+  <!-- playwright (the editor's browser tests, skipped without it) has no rosdep key: pip. Nor have
+       mcap and mcap_ros2 (mcap-ros2-support: the tests' independent bag reader): pip. -->
 
   <export>
     <build_type>ament_python</build_type>

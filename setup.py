@@ -34,7 +34,7 @@ setup(
     # message packages are deliberately absent: in a ROS install they come from the system
     # (package.xml), and pip must never install them over it.
     install_requires=["numpy", "PyYAML", "triangle", "mujoco", "cma", "matplotlib", "imageio", "pillow", "tqdm",
-                      "gymnasium"],
+                      "gymnasium", "rosbags", "opencv-python-headless", "scipy"],
     extras_require={"hardware": ["dynamixel-sdk", "pyserial"]},
     zip_safe=True,
     maintainer="origami_ros developers",

@@ -144,10 +144,10 @@ ROSDEP_KEYS: dict[str, str | None] = {
     "mpl_toolkits": "python3-matplotlib", "imageio": "python3-imageio", "PIL": "python3-pil",
     "tqdm": "python3-tqdm", "mujoco": "python3-mujoco-pip", "triangle": "python3-triangle-pip",
     "gymnasium": "python3-gymnasium-pip", "dynamixel_sdk": "dynamixel_sdk", "serial": "python3-serial",
-    "cma": None,
+    "cma": None, "rosbags": None, "cv2": "python3-opencv", "scipy": "python3-scipy",
     # tests
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis", "setuptools": "python3-setuptools",
-    "playwright": None,
+    "playwright": None, "mcap": None, "mcap_ros2": None,
 }
 # Depended on without an import of ours, with the reason.
 INDIRECT = {

@@ -5,9 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import bringup, gui, mechanism, optimize
+from . import bringup, experiments, gui, mechanism, optimize
 
-GROUPS = (mechanism, optimize, gui, bringup)
+GROUPS = (mechanism, optimize, gui, bringup, experiments)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -93,6 +93,11 @@ def node_commands(mode: str, pattern: str | None, port: str | None, namespace: s
     return [[sys.executable, "-m", "origami_ros.nodes.dynamixel_node", *ros_args, *params]]
 
 
+def recorder_command(out: str, namespace: str | None = None) -> list[str]:
+    """The command line of a recorder node (``nodes.recorder``) writing every topic to the bag ``out``."""
+    return [sys.executable, "-m", "origami_ros.nodes.recorder", *_ros_args(namespace), "-p", f"out:={out}"]
+
+
 def _die_with_parent() -> Callable[[], None] | None:
     """A ``preexec_fn`` that makes the child get SIGTERM when this process dies (Linux), or None
     where the kernel has no such request. libc is loaded here, before the fork: between fork and

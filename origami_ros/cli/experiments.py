@@ -1,0 +1,121 @@
+"""The experiment loop on the motors: `origami record`, `trial`, `track`, `compare`, `calibrate`
+(``origami_ros.experiments``; docs/experiments.md is the walk-through)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..model.presets import PRESET_NAMES
+
+
+def _error(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def _design(entries: list[str] | None) -> dict[str, float]:
+    """NAME=VALUE entries -> {name: value}; ValueError naming a malformed one."""
+    out = {}
+    for entry in entries or []:
+        name, sep, value = entry.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--design {entry!r}: expected NAME=VALUE with a number") from None
+        if not sep:
+            raise ValueError(f"--design {entry!r}: expected NAME=VALUE")
+    return out
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    if Path(args.out).exists():
+        return _error(f"{args.out}: already exists (a bag needs a new folder)")
+    from ..nodes import recorder
+
+    ros = ["--ros-args", "-p", f"out:={Path(args.out).resolve()}", "-p", f"duration_s:={float(args.duration)!r}"]
+    if args.topics:
+        ros += ["-p", "topics:=[" + ",".join(f"'{t}'" for t in args.topics) + "]"]
+    if args.namespace:
+        ros += ["-r", f"__ns:=/{args.namespace.strip('/')}"]
+    return recorder.main(ros)
+
+
+def _prompt_distance(index: int) -> tuple[float, str]:
+    """Ask for throw ``index``'s distance until it is a distance (cm) or a tracking result."""
+    from ..experiments.trial import distance_from_source
+
+    while True:
+        try:
+            text = input(f"throw {index}: distance in cm (or a track.json): ")
+        except EOFError:
+            raise ValueError(f"throw {index}: no distance given (end of input)") from None
+        try:
+            return distance_from_source(text)
+        except ValueError as error:
+            print(f"  refused: {error}", file=sys.stderr)
+
+
+def cmd_trial(args: argparse.Namespace) -> int:
+    from ..experiments.session import TrialError, run_trial
+    from ..experiments.trial import Trial, distance_from_source
+
+    if args.mode == "sim" and (args.port or args.emulate):
+        return _error("--port and --emulate belong to --mode hardware")
+    if args.mode == "hardware" and not (args.port or args.emulate):
+        return _error("--mode hardware needs --port DEVICE, or --emulate to rehearse without motors")
+    if args.throws < 1:
+        return _error(f"--throws must be >= 1, got {args.throws}")
+    try:
+        design = _design(args.design)
+        given = [distance_from_source(text) for text in args.distances] if args.distances is not None else None
+        trial = Trial(args.out, args.mode, args.emulate, design)
+    except (ValueError, KeyError) as error:
+        return _error(str(error).strip("'\""))
+    if given is not None and len(given) != args.throws:
+        return _error(f"--distances gives {len(given)} distances for --throws {args.throws}")
+
+    def distance_for(index: int) -> tuple[float, str]:
+        if given is not None:
+            return given[len(trial.record.throws) - first]
+        return _prompt_distance(index)
+
+    first = len(trial.record.throws)
+    print(f"trial in {args.out}: {args.mode}{' (emulated)' if args.emulate else ''}, design {dict(trial.record.design)}, "
+          f"{first} throws kept, {args.throws} to go", flush=True)
+    try:
+        run_trial(trial, args.throws, distance_for, port=args.port, preset=args.preset, namespace=args.namespace)
+    except TrialError as error:
+        print(f"error: {error} ({len(trial.record.throws)} throws kept in {args.out})", file=sys.stderr)
+        return 1
+    except ValueError as error:
+        return _error(f"{error} ({len(trial.record.throws)} throws kept in {args.out})")
+    except KeyboardInterrupt:
+        print(f"interrupted: {len(trial.record.throws)} throws kept in {args.out}", file=sys.stderr)
+        return 130
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the experiment commands to the ``origami`` parser."""
+    p = sub.add_parser("record", help="record topics into a rosbag2 bag (MCAP storage), as a node")
+    p.add_argument("out", help="the bag folder (must not exist yet)")
+    p.add_argument("--topics", nargs="+", metavar="TOPIC", help="the topics to record (default: every topic)")
+    p.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S s (default: at Ctrl-C)")
+    p.add_argument("--namespace", help="the namespace relative topic names resolve in")
+    p.set_defaults(func=cmd_record)
+
+    p = sub.add_parser("trial", help="throw one design N times on the motors (or the sim), recording each throw")
+    p.add_argument("--mode", choices=("sim", "hardware"), required=True)
+    p.add_argument("--emulate", action="store_true", help="hardware: a Protocol 2.0 emulator instead of motors")
+    p.add_argument("--port", help="hardware: the serial device of the U2D2 (e.g. /dev/ttyUSB0)")
+    p.add_argument("--design", nargs="+", metavar="NAME=VALUE",
+                   help="the catapult's parameters (fold_angle_deg=115.5 arm_length_m=0.102); default: the registry's")
+    p.add_argument("--throws", type=int, default=3, metavar="N", help="throws in this run (default: 3)")
+    p.add_argument("--distances", nargs="+", metavar="CM|TRACK.JSON",
+                   help="each throw's distance in cm, or `origami track`'s output (default: asked after each throw)")
+    p.add_argument("--out", required=True, help="the trial's folder (an existing trial of the same setup goes on)")
+    p.add_argument("--preset", choices=PRESET_NAMES, help="sim: the accuracy preset")
+    p.add_argument("--namespace", help="a namespace for the node set")
+    p.set_defaults(func=cmd_trial)

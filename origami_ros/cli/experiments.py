@@ -70,11 +70,11 @@ def cmd_trial(args: argparse.Namespace) -> int:
     try:
         design = _design(args.design)
         given = [distance_from_source(text) for text in args.distances] if args.distances is not None else None
+        if given is not None and len(given) != args.throws:
+            return _error(f"--distances gives {len(given)} distance(s) for --throws {args.throws}")
         trial = Trial(args.out, args.mode, args.emulate, design)
     except (ValueError, KeyError) as error:
         return _error(str(error).strip("'\""))
-    if given is not None and len(given) != args.throws:
-        return _error(f"--distances gives {len(given)} distances for --throws {args.throws}")
 
     def distance_for(index: int) -> tuple[float, str]:
         if given is not None:

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ..model.presets import PRESET_NAMES
+from ..pattern.materials import DEFAULT_FOLD_SET, FOLD_SETS
 
 
 def _error(message: str) -> int:
@@ -97,6 +98,44 @@ def cmd_trial(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_compare(args: argparse.Namespace) -> int:
+    from ..experiments.calibrate import load_physics
+    from ..experiments.compare import compare_trials, write_comparison
+
+    try:
+        physics = load_physics(args.physics) if args.physics else None
+        comparison, traces = compare_trials(args.trials, args.preset, args.fold_set, physics)
+    except ValueError as error:
+        return _error(str(error))
+    report = write_comparison(comparison, traces, args.out)
+    print(report.read_text().split("\n![")[0].rstrip())
+    print(f"\nwrote {report}, {report.with_name('comparison.json')}, horn_angles.png, distances.png")
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from ..experiments.calibrate import calibrate, observations_from_trials, write_calibration
+
+    names = [n.strip() for n in args.params.split(",") if n.strip()]
+    if args.generations < 1:
+        return _error(f"--generations must be >= 1, got {args.generations}")
+    try:
+        observations = observations_from_trials(args.trials)
+        noise = args.noise_cm / 100.0 if args.noise_cm is not None else None
+        if noise is not None and not noise > 0:
+            raise ValueError(f"--noise-cm must be > 0, got {args.noise_cm}")
+        result = calibrate(observations, names, preset=args.preset, fold_set=args.fold_set,
+                           generations=args.generations, popsize=args.popsize, seed=args.seed, noise_m=noise,
+                           callback=lambda g: print(f"generation {g.generation}: chi-square "
+                                                    f"{-g.best.score:.3f}", flush=True))
+    except ValueError as error:
+        return _error(str(error))
+    report = write_calibration(result, args.out)
+    print(report.read_text().rstrip())
+    print(f"\nwrote {report}, {report.with_name('calibration.json')}, {report.with_name('calibrated.yaml')}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``origami`` parser."""
     p = sub.add_parser("record", help="record topics into a rosbag2 bag (MCAP storage), as a node")
@@ -119,3 +158,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", choices=PRESET_NAMES, help="sim: the accuracy preset")
     p.add_argument("--namespace", help="a namespace for the node set")
     p.set_defaults(func=cmd_trial)
+
+    p = sub.add_parser("compare", help="the simulated-against-real table of trials, with rank agreement and plots")
+    p.add_argument("trials", nargs="+", metavar="TRIAL_DIR", help="trial folders (one design each)")
+    p.add_argument("--out", required=True, help="folder for report.md, comparison.json and the PNGs")
+    p.add_argument("--preset", choices=PRESET_NAMES, default="default", help="the simulation's accuracy preset")
+    p.add_argument("--fold-set", choices=FOLD_SETS, default=DEFAULT_FOLD_SET,
+                   help="how far the folds have set in the mounted pose (default: %(default)s)")
+    p.add_argument("--physics", metavar="CALIBRATED.YAML", help="simulate with the values of `origami calibrate`")
+    p.set_defaults(func=cmd_compare)
+
+    from ..experiments.physics import PARAMETERS
+
+    p = sub.add_parser("calibrate", help="fit physical parameters to trials' throws with CMA-ES, within their bounds")
+    p.add_argument("trials", nargs="+", metavar="TRIAL_DIR", help="trial folders (one design each)")
+    p.add_argument("--params", required=True, metavar="NAME[,NAME...]",
+                   help=f"the parameters to fit: {', '.join(PARAMETERS)}")
+    p.add_argument("--out", required=True, help="folder for report.md, calibration.json and calibrated.yaml")
+    p.add_argument("--preset", choices=PRESET_NAMES, default="default", help="the simulation's accuracy preset")
+    p.add_argument("--fold-set", choices=FOLD_SETS, default=DEFAULT_FOLD_SET,
+                   help="how far the folds have set in the mounted pose (default: %(default)s)")
+    p.add_argument("--generations", type=int, default=10, help="CMA-ES generations after the start (default: 10)")
+    p.add_argument("--popsize", type=int, help="candidates per generation (default: cma's)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--noise-cm", type=float, metavar="CM",
+                   help="per-throw noise (default: the throws' pooled standard deviation, or 2 cm with single throws)")
+    p.set_defaults(func=cmd_calibrate)

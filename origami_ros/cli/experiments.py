@@ -136,6 +136,45 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rgb(text: str) -> tuple[int, int, int]:
+    parts = text.split(",")
+    try:
+        rgb = tuple(int(v) for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {text!r}") from None
+    if len(rgb) != 3 or not all(0 <= v <= 255 for v in rgb):
+        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {text!r}")
+    return rgb  # type: ignore[return-value]
+
+
+def cmd_track(args: argparse.Namespace) -> int:
+    from ..experiments.track import scale_from_two_points, track_video, write_track
+
+    try:
+        scale = args.scale if args.scale is not None else scale_from_two_points(*args.two_points)
+        result = track_video(args.video, scale, color_rgb=args.color, sphere_radius_m=args.radius_cm / 100.0,
+                             fps=args.fps, ground_y_px=args.ground_y,
+                             origin_px=tuple(args.origin_px) if args.origin_px else None)
+    except ValueError as error:
+        return _error(str(error))
+    path = write_track(result, args.out)
+
+    def show(value, unit: str, factor: float = 1.0, digits: int = 3) -> str:
+        return "not measured" if value is None else f"{factor * value:.{digits}g} {unit}"
+
+    print(f"{result.video}: {result.frames} frames at {result.fps:g} fps, sphere tracked in {len(result.times_s)}, "
+          f"{result.flight_frames} in free flight")
+    print(f"launch speed     {show(result.launch_speed_m_s, 'm/s')}")
+    print(f"launch angle     {show(result.launch_angle_deg, 'deg')} above horizontal")
+    print(f"landing distance {show(result.landing_distance_m, 'cm', 100.0, 4)}")
+    for line in result.refusals:
+        print(f"refused: {line}")
+    for line in result.notes:
+        print(f"note: {line}")
+    print(f"wrote {path} and {path.with_name('overlay.png')}")
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the experiment commands to the ``origami`` parser."""
     p = sub.add_parser("record", help="record topics into a rosbag2 bag (MCAP storage), as a node")
@@ -167,6 +206,22 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="how far the folds have set in the mounted pose (default: %(default)s)")
     p.add_argument("--physics", metavar="CALIBRATED.YAML", help="simulate with the values of `origami calibrate`")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("track", help="measure a throw from a side video: trajectory, launch, landing distance")
+    p.add_argument("video")
+    scale = p.add_mutually_exclusive_group(required=True)
+    scale.add_argument("--scale", type=float, metavar="PIXELS_PER_M", help="the throw plane's scale")
+    scale.add_argument("--two-points", type=float, nargs=5, metavar=("U1", "V1", "U2", "V2", "METRES"),
+                       help="two image points (pixels) a known distance apart in the throw's plane")
+    p.add_argument("--color", type=_rgb, default=(26, 204, 51), metavar="R,G,B",
+                   help="the sphere's colour in the video (default: the green of the rendered test videos)")
+    p.add_argument("--radius-cm", type=float, default=1.0, help="the sphere's radius (default: the paper's 1 cm)")
+    p.add_argument("--fps", type=float, help="frames per second (default: what the video says)")
+    p.add_argument("--ground-y", type=float, metavar="ROW", help="the image row of the ground in the throw's plane")
+    p.add_argument("--origin-px", type=float, nargs=2, metavar=("U", "V"),
+                   help="where distances count from, e.g. the sphere's start or the tape's zero")
+    p.add_argument("--out", default="track", help="folder for track.json and overlay.png (default: ./track)")
+    p.set_defaults(func=cmd_track)
 
     from ..experiments.physics import PARAMETERS
 

@@ -143,3 +143,14 @@ def test_trial_refuses_bad_input_with_one_line(tmp_path):
                          (["--mode", "sim", "--design", "arm_length_m=2", "--throws", "1"], "outside")):
         done = origami(["trial", *argv, "--out", str(tmp_path / "t")], domain, timeout=60)
         assert done.returncode == 2 and reason in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_a_prompted_distance_is_asked_again_until_it_is_one(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "origami_ros.cli", "trial", "--mode", "hardware", "--emulate",
+                           "--throws", "1", "--out", str(tmp_path / "t")], cwd=REPO,
+                          env=ros_env(domain_for_this_run(180)), input="fifty\n-2\n5290\n48.5\n", capture_output=True,
+                          text=True, timeout=240)
+    assert done.returncode == 0, done.stderr
+    refusals = [line for line in done.stderr.splitlines() if "refused:" in line]
+    assert len(refusals) == 3 and "not a number" in refusals[0] and "typed in mm" in refusals[2]
+    assert [t.distance_m for t in load_trial(tmp_path / "t").throws] == [0.485]

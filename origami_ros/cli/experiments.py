@@ -8,7 +8,18 @@ import sys
 from pathlib import Path
 
 from ..model.presets import PRESET_NAMES
+from . import values
 from ..pattern.materials import DEFAULT_FOLD_SET, FOLD_SETS
+
+
+DURATION_S = values.real(0.0, 86_400.0, low_open=True)     # a day of recording at most
+THROWS = values.integer(1, 1000)
+PIXELS_PER_M = values.real(0.0, 1e7, low_open=True)
+PIXEL_OR_METRES = values.real(-1e6, 1e6)                     # image coordinates (px) or a distance (m)
+PIXEL_ROW = values.real(0.0, 1e6, low_open=True)             # row 0 is the image's top edge, never the ground
+RADIUS_CM = values.real(0.0, 100.0, low_open=True)
+FPS = values.real(0.0, 100_000.0, low_open=True)
+NOISE_CM = values.real(0.0, 1000.0, low_open=True)
 
 
 def _error(message: str) -> int:
@@ -35,7 +46,7 @@ def cmd_record(args: argparse.Namespace) -> int:
         return _error(f"{args.out}: already exists (a bag needs a new folder)")
     from ..nodes import recorder
 
-    ros = ["--ros-args", "-p", f"out:={Path(args.out).resolve()}", "-p", f"duration_s:={float(args.duration)!r}"]
+    ros = ["--ros-args", "-p", f"out:={Path(args.out).resolve()}", "-p", f"duration_s:={float(args.duration or 0.0)!r}"]
     if args.topics:
         ros += ["-p", "topics:=[" + ",".join(f"'{t}'" for t in args.topics) + "]"]
     if args.namespace:
@@ -66,8 +77,6 @@ def cmd_trial(args: argparse.Namespace) -> int:
         return _error("--port and --emulate belong to --mode hardware")
     if args.mode == "hardware" and not (args.port or args.emulate):
         return _error("--mode hardware needs --port DEVICE, or --emulate to rehearse without motors")
-    if args.throws < 1:
-        return _error(f"--throws must be >= 1, got {args.throws}")
     try:
         design = _design(args.design)
         given = [distance_from_source(text) for text in args.distances] if args.distances is not None else None
@@ -117,15 +126,11 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from ..experiments.calibrate import calibrate, observations_from_trials, write_calibration
 
     names = [n.strip() for n in args.params.split(",") if n.strip()]
-    if args.generations < 1:
-        return _error(f"--generations must be >= 1, got {args.generations}")
     try:
         observations = observations_from_trials(args.trials)
         noise = args.noise_cm / 100.0 if args.noise_cm is not None else None
-        if noise is not None and not noise > 0:
-            raise ValueError(f"--noise-cm must be > 0, got {args.noise_cm}")
         result = calibrate(observations, names, preset=args.preset, fold_set=args.fold_set,
-                           generations=args.generations, popsize=args.popsize, seed=args.seed, noise_m=noise,
+                           generations=args.generations, popsize=args.popsize, noise_m=noise,
                            callback=lambda g: print(f"generation {g.generation}: chi-square "
                                                     f"{-g.best.score:.3f}", flush=True))
     except ValueError as error:
@@ -141,9 +146,9 @@ def _rgb(text: str) -> tuple[int, int, int]:
     try:
         rgb = tuple(int(v) for v in parts)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {values.shorten(text)!r}") from None
     if len(rgb) != 3 or not all(0 <= v <= 255 for v in rgb):
-        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected R,G,B (0..255 each), got {values.shorten(text)!r}")
     return rgb  # type: ignore[return-value]
 
 
@@ -180,7 +185,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("record", help="record topics into a rosbag2 bag (MCAP storage), as a node")
     p.add_argument("out", help="the bag folder (must not exist yet)")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="the topics to record (default: every topic)")
-    p.add_argument("--duration", type=float, default=0.0, metavar="S", help="stop after S s (default: at Ctrl-C)")
+    p.add_argument("--duration", type=DURATION_S, metavar="S", help="stop after S s (default: at Ctrl-C)")
     p.add_argument("--namespace", help="the namespace relative topic names resolve in")
     p.set_defaults(func=cmd_record)
 
@@ -190,7 +195,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", help="hardware: the serial device of the U2D2 (e.g. /dev/ttyUSB0)")
     p.add_argument("--design", nargs="+", metavar="NAME=VALUE",
                    help="the catapult's parameters (fold_angle_deg=115.5 arm_length_m=0.102); default: the registry's")
-    p.add_argument("--throws", type=int, default=3, metavar="N", help="throws in this run (default: 3)")
+    p.add_argument("--throws", type=THROWS, default=3, metavar="N", help="throws in this run (default: 3)")
     p.add_argument("--distances", nargs="+", metavar="CM|TRACK.JSON",
                    help="each throw's distance in cm, or `origami track`'s output (default: asked after each throw)")
     p.add_argument("--out", required=True, help="the trial's folder (an existing trial of the same setup goes on)")
@@ -210,15 +215,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("track", help="measure a throw from a side video: trajectory, launch, landing distance")
     p.add_argument("video")
     scale = p.add_mutually_exclusive_group(required=True)
-    scale.add_argument("--scale", type=float, metavar="PIXELS_PER_M", help="the throw plane's scale")
-    scale.add_argument("--two-points", type=float, nargs=5, metavar=("U1", "V1", "U2", "V2", "METRES"),
+    scale.add_argument("--scale", type=PIXELS_PER_M, metavar="PIXELS_PER_M", help="the throw plane's scale")
+    scale.add_argument("--two-points", type=PIXEL_OR_METRES, nargs=5, metavar=("U1", "V1", "U2", "V2", "METRES"),
                        help="two image points (pixels) a known distance apart in the throw's plane")
     p.add_argument("--color", type=_rgb, default=(26, 204, 51), metavar="R,G,B",
                    help="the sphere's colour in the video (default: the green of the rendered test videos)")
-    p.add_argument("--radius-cm", type=float, default=1.0, help="the sphere's radius (default: the paper's 1 cm)")
-    p.add_argument("--fps", type=float, help="frames per second (default: what the video says)")
-    p.add_argument("--ground-y", type=float, metavar="ROW", help="the image row of the ground in the throw's plane")
-    p.add_argument("--origin-px", type=float, nargs=2, metavar=("U", "V"),
+    p.add_argument("--radius-cm", type=RADIUS_CM, default=1.0, help="the sphere's radius (default: the paper's 1 cm)")
+    p.add_argument("--fps", type=FPS, help="frames per second (default: what the video says)")
+    p.add_argument("--ground-y", type=PIXEL_ROW, metavar="ROW", help="the image row of the ground in the throw's plane")
+    p.add_argument("--origin-px", type=PIXEL_OR_METRES, nargs=2, metavar=("U", "V"),
                    help="where distances count from, e.g. the sphere's start or the tape's zero")
     p.add_argument("--out", default="track", help="folder for track.json and overlay.png (default: ./track)")
     p.set_defaults(func=cmd_track)
@@ -233,9 +238,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", choices=PRESET_NAMES, default="default", help="the simulation's accuracy preset")
     p.add_argument("--fold-set", choices=FOLD_SETS, default=DEFAULT_FOLD_SET,
                    help="how far the folds have set in the mounted pose (default: %(default)s)")
-    p.add_argument("--generations", type=int, default=10, help="CMA-ES generations after the start (default: 10)")
-    p.add_argument("--popsize", type=int, help="candidates per generation (default: cma's)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--noise-cm", type=float, metavar="CM",
+    p.add_argument("--generations", type=values.GENERATIONS, default=10, help="CMA-ES generations after the start (default: 10)")
+    p.add_argument("--popsize", type=values.POPSIZE, help="candidates per generation (default: cma's)")
+    p.add_argument("--noise-cm", type=NOISE_CM, metavar="CM",
                    help="per-throw noise (default: the throws' pooled standard deviation, or 2 cm with single throws)")
     p.set_defaults(func=cmd_calibrate)

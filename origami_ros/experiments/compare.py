@@ -26,6 +26,9 @@ from .simulate import SimulatedThrow, simulate_throw, throw_pattern
 from .trial import TrialRecord, load_trial, motion_start
 
 
+SPEARMAN_P_MIN_DESIGNS = 10     # below this the t approximation of Spearman's p-value is not reported
+
+
 @dataclass(frozen=True)
 class DesignComparison:
     """One design. label: its trial folder's name. real_mean_m, real_std_m: over ``throws`` (sample
@@ -132,11 +135,14 @@ def _pct(value: float) -> str:
     return f"{value:.1f} %" if math.isfinite(value) else "n/a"
 
 
-def _rank_line(name: str, agreement: RankAgreement) -> str:
+def _rank_line(name: str, agreement: RankAgreement, designs: int) -> str:
     if not math.isfinite(agreement.spearman):
         return f"- {name}: undefined (needs at least 2 designs and no column of ties)"
-    return (f"- {name}: Spearman rho {agreement.spearman:+.3f} (p {agreement.spearman_p:.3g}), "
-            f"Kendall tau {agreement.kendall:+.3f} (p {agreement.kendall_p:.3g})")
+    # scipy's Spearman p-value is a t approximation, meaningless for a handful of designs (it says 0 for
+    # three designs ranked alike); Kendall's is exact for small samples without ties
+    spearman_p = f" (p {agreement.spearman_p:.3g})" if designs >= SPEARMAN_P_MIN_DESIGNS else ""
+    return (f"- {name}: Spearman rho {agreement.spearman:+.3f}{spearman_p}, "
+            f"Kendall tau {agreement.kendall:+.3f} (exact p {agreement.kendall_p:.3g})")
 
 
 def report_markdown(comparison: Comparison) -> str:
@@ -152,7 +158,8 @@ def report_markdown(comparison: Comparison) -> str:
                      f"{r.throws} | {_pct(r.ideal_diff_pct)} | {_pct(r.replay_diff_pct)} |")
     failures = [(r.label, e) for r in comparison.designs for e in (r.sim_ideal_error, *r.sim_replay_errors) if e]
     lines += ["", "Rank agreement across designs (simulated against real means):",
-              _rank_line("ideal profile", comparison.ideal), _rank_line("replayed horns", comparison.replay)]
+              _rank_line("ideal profile", comparison.ideal, len(comparison.designs)),
+              _rank_line("replayed horns", comparison.replay, len(comparison.designs))]
     if failures:
         lines += ["", "Simulated throws that scored nothing (distance 0):"]
         lines += [f"- {label}: {error}" for label, error in dict.fromkeys(failures)]

@@ -170,10 +170,11 @@ class _Video:
         self.images: dict[int, list[np.ndarray]] = {}
         self.frames = 0
 
-    def due(self, time_s: float) -> int | None:
-        """The frame whose next sub-frame is due at ``time_s`` (s), or None."""
+    def due(self, time_s: float) -> tuple[int, float] | None:
+        """(frame, its sub-frame's time s) of the next sub-frame due by ``time_s`` (s), or None."""
         if self.cursor < len(self.pending) and self.pending[self.cursor][0] <= time_s:
-            return self.pending[self.cursor][1]
+            at, frame = self.pending[self.cursor]
+            return frame, at
         return None
 
     def add(self, frame: int, image: np.ndarray) -> None:
@@ -203,12 +204,28 @@ def render_throw_videos(design: Mapping[str, float], specs: list[VideoSpec], *, 
     sim.model.geom_rgba[sim.model.geom(names.object_body("ball")).id] = SPHERE_RGBA
     renderer = mujoco.Renderer(sim.model, height, width)
     videos = [_Video(spec, sim, truth, width, height) for spec in specs]
-    half_step = 0.5 * sim.model.opt.timestep
+    # each frame shows the state at its own time, linearly between the two physics steps around it:
+    # a frame drawn at the nearest step would be up to half a step off, 0.4 mm at the sphere's 1.6 m/s
+    model = sim.model
+    shown = mujoco.MjData(model)
+    quaternions = [int(model.jnt_qposadr[j]) + 3 for j in range(model.njnt)
+                   if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+    previous = {"time": None, "qpos": None}
 
     def on_step(s) -> None:
+        before_t, before_q = previous["time"], previous["qpos"]
+        previous["time"], previous["qpos"] = s.time, np.array(s.data.qpos)
+        if before_t is None:
+            return
         for video in videos:
-            while (frame := video.due(s.time + half_step)) is not None:
-                renderer.update_scene(s.data, video.camera)
+            while (due := video.due(s.time)) is not None:
+                frame, at = due
+                weight = (at - before_t) / (s.time - before_t) if at > before_t else 0.0
+                shown.qpos[:] = before_q + weight * (s.data.qpos - before_q)
+                for a in quaternions:
+                    shown.qpos[a:a + 4] /= np.linalg.norm(shown.qpos[a:a + 4])
+                mujoco.mj_forward(model, shown)
+                renderer.update_scene(shown, video.camera)
                 for flag in RENDER_FLAGS_OFF:
                     renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = False
                 for kind, size, pos, rgba in video.props:

@@ -10,8 +10,11 @@ given, or from two image points a known distance apart, e.g. two tape marks). Th
    whose enclosing circle is the sphere's (partly hidden behind the sheet) at that circle's centre.
 2. Tracking: candidates are linked frame to frame by proximity (within MAX_SPEED_M_S); the sphere is
    the track that travels furthest. Anything of the same colour that stays put (clutter) loses.
-3. Flight: the longest run of frames before the ground that a ballistic path fits (u linear in t, v
-   quadratic with the known gravity, 9.81 m/s^2 x pixels_per_m) within FIT_TOLERANCE_PX.
+3. Flight: a ballistic path (u linear in t, v quadratic with the known gravity, 9.81 m/s^2 x
+   pixels_per_m) through the last MIN_FLIGHT_FRAMES frames before the ground, grown backward frame
+   by frame while each earlier frame lies within NOISE_MULTIPLE times the centroids' scatter (about
+   the path of the frames already in it) of it: the sphere rolling off the arm moves almost
+   ballistically already, so a fixed tolerance would take frames from before its release.
 4. Release: where the velocity of the frames before the flight (a quadratic fit) meets the flight's:
    at release the velocity is continuous and only the acceleration jumps, so the two velocities
    cross there, between two frames. When the sphere is not seen before its flight (on this catapult
@@ -41,9 +44,11 @@ MIN_SATURATION, MIN_VALUE = 90, 60
 BLUR_AREA_FACTOR = 8.0        # a 60 fps streak of a 1.6 m/s sphere is about 3 diameters long
 MAX_SPEED_M_S = 3.0           # faster than any throw of this catapult (about 1.6 m/s at landing)
 MAX_GAP_FRAMES = 3            # a detection may be missing this many frames within a track
-FIT_TOLERANCE_PX = 2.5        # a frame belongs to the flight when the ballistic fit passes this close (a blurred
+FIT_TOLERANCE_PX = 2.5        # no frame of a flight lies further than this from its path (a blurred
                               # streak's centroid scatters by 1.6 px at 60 fps)
 MIN_FLIGHT_FRAMES = 4
+NOISE_MULTIPLE = 3.0          # an earlier frame is still in flight within 3 scatters of the path
+MIN_TOLERANCE_PX = 1.0        # ... and never closer than a pixel (MJPG's blocks, a partly hidden outline)
 ROLLING_FRAMES = 3            # frames on the ground that show where it is, when it is not given
 PRE_RELEASE_FRAMES = 4
 PARTIAL_AREA = 0.85           # a blob under 85 % of the sphere's disc is a partly hidden sphere
@@ -247,11 +252,18 @@ def track_video(path: str | Path, pixels_per_m: float, *, color_rgb: tuple[int, 
                         f"(off by {np.max(res):.1f} px): not a free flight")
         return _with(empty, times_s=tuple(t), pixels=tuple(map(tuple, p)), origin_px=origin, refusals=tuple(refusals),
                      notes=tuple(notes), ground_y_px=ground_y_px)
+    # an earlier frame joins the flight while it lies within NOISE_MULTIPLE times the centroids' scatter
+    # about the path of the frames already in it (a clean 240 fps video scatters by a few tenths of a
+    # pixel, a blurred 60 fps one by a pixel or more)
+    def tolerance(residuals: np.ndarray) -> float:
+        scatter = math.sqrt(float(np.sum(residuals ** 2)) / max(1, 2 * len(residuals) - 4))
+        return min(FIT_TOLERANCE_PX, max(MIN_TOLERANCE_PX, NOISE_MULTIPLE * scatter))
+
     while first > 0 and k[first] - k[first - 1] == 1:
-        trial, res = _ballistic(t[first - 1:last + 1], p[first - 1:last + 1], g_px)
-        if np.max(res) > FIT_TOLERANCE_PX:
+        trial, grown = _ballistic(t[first - 1:last + 1], p[first - 1:last + 1], g_px)
+        if grown[0] > tolerance(res) or np.max(grown) > FIT_TOLERANCE_PX:
             break
-        first, coef = first - 1, trial
+        first, coef, res = first - 1, trial, grown
     (u0, a), (v0, b) = coef
     # release: where the pre-flight velocity (a quadratic fit of the frames before) meets the flight's
     pre = slice(max(0, first - PRE_RELEASE_FRAMES), first)

@@ -92,9 +92,12 @@ def test_a_trial_on_the_emulator_and_one_in_the_simulation_record_the_same_topic
     assert types_hw == types_sim == {"/joint_states": "sensor_msgs/msg/JointState",
                                      "/commands": "std_msgs/msg/Float64MultiArray",
                                      "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
-    for messages in (messages_hw, messages_sim):
+    for messages, strictly in ((messages_hw, True), (messages_sim, False)):
         joint_stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in messages["/joint_states"]]
-        assert len(joint_stamps) > 10 and all(b > a for a, b in zip(joint_stamps, joint_stamps[1:]))
+        # wall time on the hardware; sim time may repeat a stamp when the physics lags the publish rate
+        assert len(joint_stamps) > 10 and all(b > a if strictly else b >= a
+                                              for a, b in zip(joint_stamps, joint_stamps[1:]))
+        assert joint_stamps[-1] > joint_stamps[0]
         assert list(messages["/joint_states"][0][1].name) == list(CATAPULT_THROW.motor_names)
     # the simulated horns turn too: the profile is in the sim bag
     assert np.max(read_joint_states(sim / "throw_01").position) > 1.0

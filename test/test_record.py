@@ -85,7 +85,10 @@ def test_bringup_record_and_origami_record_write_bags_of_the_running_graph(tmp_p
                      "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
     assert len(messages["/joint_states"]) > 20 and len(messages["/diagnostics"]) >= 2
     joint_stamps = stamps(messages["/joint_states"])
-    assert all(b > a for a, b in zip(joint_stamps, joint_stamps[1:])), "joint_states stamps must increase"
+    # sim time: the sim node may publish the same stamp twice when its physics falls behind the
+    # publish rate on a loaded machine, never an earlier one
+    assert all(b >= a for a, b in zip(joint_stamps, joint_stamps[1:])), "joint_states stamps must not go back"
+    assert len(set(joint_stamps)) > len(joint_stamps) // 2
     log_times = [t for t, _ in messages["/joint_states"]]
     assert all(b >= a for a, b in zip(log_times, log_times[1:]))
     assert list(messages["/joint_states"][0][1].name) == ["left_motor", "right_motor"]

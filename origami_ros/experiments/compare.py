@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -22,6 +22,7 @@ import numpy as np
 from ..optimize.objective import DEFAULT_PRESET
 from ..pattern.materials import DEFAULT_FOLD_SET
 from .bag import JointSeries, read_joint_states
+from .physics import distance_offset
 from .simulate import SimulatedThrow, simulate_throw, throw_pattern
 from .trial import TrialRecord, load_trial, motion_start
 
@@ -83,6 +84,7 @@ class Comparison:
     replay: RankAgreement
     preset: str
     fold_set: str
+    physics: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -98,8 +100,10 @@ class _Traces:
 def compare_trials(folders: Sequence[str | Path], preset: str = DEFAULT_PRESET, fold_set: str = DEFAULT_FOLD_SET,
                    physics: Mapping[str, float] | None = None) -> tuple[Comparison, list[_Traces]]:
     """Simulate each trial's design (ideal profile and replays) and compare; OSError/ValueError
-    name a folder that is not a trial or a trial without throws."""
+    name a folder that is not a trial or a trial without throws. physics: calibrated values
+    (``calibrate.load_physics``), a measurement offset included in the simulated columns."""
     rows, traces = [], []
+    offset = distance_offset(physics or {})
     for folder in folders:
         folder = Path(folder)
         record: TrialRecord = load_trial(folder)
@@ -113,8 +117,8 @@ def compare_trials(folders: Sequence[str | Path], preset: str = DEFAULT_PRESET, 
         rows.append(DesignComparison(
             folder.name, dict(record.design), len(real), float(real.mean()),
             float(real.std(ddof=1)) if len(real) > 1 else 0.0,
-            ideal.evaluation.distance_m, ideal.evaluation.error,
-            float(np.mean([r.evaluation.distance_m for r in replays])),
+            _measured(ideal.evaluation.distance_m, offset), ideal.evaluation.error,
+            float(np.mean([_measured(r.evaluation.distance_m, offset) for r in replays])),
             tuple(r.evaluation.error for r in replays)))
         recorded = []
         for s in series:
@@ -123,8 +127,14 @@ def compare_trials(folders: Sequence[str | Path], preset: str = DEFAULT_PRESET, 
         traces.append(_Traces(tuple(recorded), ideal, replays[0] if replays else None))
     real = [r.real_mean_m for r in rows]
     comparison = Comparison(tuple(rows), rank_agreement([r.sim_ideal_m for r in rows], real),
-                            rank_agreement([r.sim_replay_m for r in rows], real), preset, fold_set)
+                            rank_agreement([r.sim_replay_m for r in rows], real), preset, fold_set,
+                            dict(physics or {}))
     return comparison, traces
+
+
+def _measured(simulated_m: float, offset_m: float) -> float:
+    """What a tape would read for a simulated throw (``physics.distance_offset``); a failed throw stays 0."""
+    return simulated_m + offset_m if simulated_m > 0 else 0.0
 
 
 def _cm(m: float) -> str:
@@ -147,8 +157,10 @@ def _rank_line(name: str, agreement: RankAgreement, designs: int) -> str:
 
 def report_markdown(comparison: Comparison) -> str:
     lines = [f"# Simulation against the motors ({len(comparison.designs)} designs)", "",
-             f"Simulated at preset `{comparison.preset}`, fold set `{comparison.fold_set}`. Differences are "
-             "(real - sim) / real, as in the paper's table.", "",
+             f"Simulated at preset `{comparison.preset}`, fold set `{comparison.fold_set}`"
+             + (", with " + ", ".join(f"{k} = {v:.4g}" for k, v in comparison.physics.items())
+                if comparison.physics else ", every physical parameter nominal")
+             + ". Differences are (real - sim) / real, as in the paper's table.", "",
              "| design | theta (deg) | l (cm) | sim, ideal profile (cm) | sim, replayed horns (cm) | real mean (cm) "
              "| real std (cm) | throws | diff ideal | diff replay |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -226,7 +238,7 @@ def write_comparison(comparison: Comparison, traces: list[_Traces], out: str | P
     """comparison.json, report.md, horn_angles.png and distances.png in ``out``; the report's path."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    data = {"preset": comparison.preset, "fold_set": comparison.fold_set,
+    data = {"preset": comparison.preset, "fold_set": comparison.fold_set, "physics": dict(comparison.physics),
             "designs": [{**asdict(r), "ideal_diff_pct": r.ideal_diff_pct, "replay_diff_pct": r.replay_diff_pct}
                         for r in comparison.designs],
             "rank_agreement": {"ideal": asdict(comparison.ideal), "replay": asdict(comparison.replay)}}

@@ -244,7 +244,7 @@ def render_throw_videos(design: Mapping[str, float], specs: list[VideoSpec], *, 
 
 def _clutter(rng: np.random.Generator, lookat: np.ndarray, span: float, top: float) -> list:
     """Boxes and spheres behind the throw's plane (x 0.15 to 0.4 m), random colours, some of them the
-    sphere's green and about its size: a tracker must tell them by their motion."""
+    sphere's green: a tracker must tell them by their motion."""
     props = []
     for k in range(24):
         pos = np.array([rng.uniform(0.15, 0.4), lookat[1] + rng.uniform(-0.9, 0.9) * span,

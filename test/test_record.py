@@ -16,7 +16,7 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from origami_ros.experiments.bag import BagWriter, read_joint_states, typestore
+from origami_ros.experiments.bag import BagWriter, OfferedQos, read_joint_states, typestore
 from ros_harness import REPO, domain_for_this_run, ros_env, wait_for
 
 
@@ -48,7 +48,7 @@ def test_a_written_bag_reads_back_with_the_mcap_library_and_its_metadata_counts_
             msg = JointState(header=Header(stamp=Time(sec=k, nanosec=500), frame_id=""), name=["a", "b"],
                              position=np.array([0.1 * k, -0.1 * k]), velocity=np.zeros(0), effort=np.zeros(0))
             writer.write_message("/joint_states", msg, "sensor_msgs/msg/JointState", 1_000 + k)
-        writer.add_topic("/commands", "std_msgs/msg/Float64MultiArray")
+        writer.add_topic("/commands", "std_msgs/msg/Float64MultiArray", OfferedQos(reliable=False, latched=True))
     types, messages = read_with_mcap(bag)
     assert types == {"/joint_states": "sensor_msgs/msg/JointState", "/commands": "std_msgs/msg/Float64MultiArray"}
     assert [t for t, _ in messages["/joint_states"]] == [1_000 + k for k in range(5)]
@@ -57,6 +57,11 @@ def test_a_written_bag_reads_back_with_the_mcap_library_and_its_metadata_counts_
     assert meta["storage_identifier"] == "mcap" and meta["version"] == 9 and meta["message_count"] == 5
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
     assert counts == {"/joint_states": 5, "/commands": 0}
+    offered = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+               for t in meta["topics_with_message_count"]}
+    assert offered["/joint_states"] == []
+    assert (offered["/commands"][0]["reliability"], offered["/commands"][0]["durability"]) == \
+        ("best_effort", "transient_local")
     series = read_joint_states(bag)
     assert series.names == ("a", "b") and series.position.shape == (5, 2)
     with pytest.raises(FileExistsError):

@@ -28,6 +28,24 @@ def typestore():
     return get_typestore(Stores.ROS2_JAZZY)
 
 
+@dataclass(frozen=True)
+class OfferedQos:
+    """What a topic's publishers offer: reliable (else best effort) and latched (transient local,
+    else volatile). The rest of the profile is left to the player's defaults (history, depth 0,
+    no deadline, lifespan or lease), as rosbag2 records an unknown history."""
+
+    reliable: bool = True
+    latched: bool = False
+
+    def profile(self):
+        from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+        zero = QosTime(0, 0)
+        return Qos(QosHistory.UNKNOWN, 0, QosReliability.RELIABLE if self.reliable else QosReliability.BEST_EFFORT,
+                   QosDurability.TRANSIENT_LOCAL if self.latched else QosDurability.VOLATILE, zero, zero,
+                   QosLiveliness.AUTOMATIC, zero, False)
+
+
 class BagWriter:
     """One rosbag2 bag at ``path`` (a folder that must not exist yet), MCAP storage.
 
@@ -50,13 +68,17 @@ class BagWriter:
         self.counts: dict[str, int] = {}
         self.closed = False
 
-    def add_topic(self, topic: str, msgtype: str) -> None:
-        """Record ``topic`` of ``msgtype`` ('sensor_msgs/msg/JointState'); ValueError for a type Jazzy lacks."""
+    def add_topic(self, topic: str, msgtype: str, offered: "OfferedQos | None" = None) -> None:
+        """Record ``topic`` of ``msgtype`` ('sensor_msgs/msg/JointState'), its publishers' QoS
+        ``offered`` (in metadata.yaml, so ``ros2 bag play`` publishes as they did: a latched topic
+        latched); ValueError for a type Jazzy lacks."""
         if topic in self._connections:
             return
         if msgtype not in self._types.fielddefs:
             raise ValueError(f"bag {self.path}: topic {topic}: type {msgtype} is not a Jazzy message type")
-        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self._types)
+        profiles = [offered.profile()] if offered is not None else []
+        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self._types,
+                                                               offered_qos_profiles=profiles)
         self.counts[topic] = 0
 
     @property

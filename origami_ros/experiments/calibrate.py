@@ -35,6 +35,7 @@ import numpy as np
 from ..optimize.cmaes import CmaesLog, cmaes
 from ..optimize.objective import DEFAULT_PRESET
 from ..pattern.materials import DEFAULT_FOLD_SET
+from .jsonable import finite
 from .physics import MEASUREMENT_PARAMETERS, distance_offset, parameter
 from .simulate import simulate_throw, throw_pattern
 from .trial import load_trial
@@ -303,7 +304,7 @@ def write_calibration(calibration: Calibration, out: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     data = {f.name: getattr(calibration, f.name) for f in fields(calibration) if f.name != "log"}
     data["parameters"] = [asdict(p) for p in calibration.parameters]
-    (out / "calibration.json").write_text(json.dumps(data, indent=2))
+    (out / "calibration.json").write_text(json.dumps(finite(data), indent=2))
     (out / "calibrated.yaml").write_text(calibrated_file(calibration))
     report = out / "report.md"
     report.write_text(report_markdown(calibration))

@@ -22,6 +22,7 @@ import numpy as np
 from ..optimize.objective import DEFAULT_PRESET
 from ..pattern.materials import DEFAULT_FOLD_SET
 from .bag import JointSeries, read_joint_states
+from .jsonable import finite
 from .physics import distance_offset
 from .simulate import SimulatedThrow, simulate_throw, throw_pattern
 from .trial import TrialRecord, load_trial, motion_start
@@ -242,7 +243,7 @@ def write_comparison(comparison: Comparison, traces: list[_Traces], out: str | P
             "designs": [{**asdict(r), "ideal_diff_pct": r.ideal_diff_pct, "replay_diff_pct": r.replay_diff_pct}
                         for r in comparison.designs],
             "rank_agreement": {"ideal": asdict(comparison.ideal), "replay": asdict(comparison.replay)}}
-    (out / "comparison.json").write_text(json.dumps(data, indent=2, default=_json_number))
+    (out / "comparison.json").write_text(json.dumps(finite(data), indent=2, default=_json_number))
     _plot_horns(comparison, traces, out / "horn_angles.png")
     _plot_distances(comparison, out / "distances.png")
     report = out / "report.md"

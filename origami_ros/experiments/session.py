@@ -13,6 +13,7 @@ dynamixel node walked to active and deactivated (torque off) at the end.
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from pathlib import Path
@@ -49,11 +50,12 @@ def run_trial(trial: Trial, throws: int, distance_for: DistanceFor, *, port: str
 
     distance_for(index) -> (distance m, source) is called after each throw's bag is closed.
     """
+    # ROS is imported here, not at the top: the trial's bookkeeping (``experiments.trial``) and the CLI's
+    # argument checks run without it
     from std_srvs.srv import Trigger
 
-    from ..ros.probe import close_probe, open_probe, spin_until_shutdown
     from ..nodes.recorder import TopicRecorder
-    import os
+    from ..ros.probe import close_probe, open_probe, spin_until_shutdown
 
     record = trial.record
     mode = record.mode

@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .jsonable import finite
+
 GRAVITY_M_S2 = 9.81
 HUE_TOLERANCE = 12            # OpenCV hue units (0..179): about 24 deg of hue either side
 MIN_SATURATION, MIN_VALUE = 90, 60
@@ -322,7 +324,7 @@ def write_track(result: TrackResult, out: str | Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     data = asdict(result)
     data["refusal"] = result.refusal
-    (out / "track.json").write_text(json.dumps(data, indent=2))
+    (out / "track.json").write_text(json.dumps(finite(data), indent=2))
     capture = cv2.VideoCapture(result.video)
     pick = int(round(result.times_s[int(np.argmin([v for _, v in result.pixels]))] * result.fps)) if result.pixels else 0
     frame = None

@@ -31,7 +31,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
-from ..experiments.bag import BagWriter
+from ..experiments.bag import BagWriter, OfferedQos
 
 DISCOVERY_PERIOD_S = 0.2
 QUEUE_DEPTH = 100
@@ -56,7 +56,7 @@ class TopicRecorder:
         self._lock = threading.Lock()
         self._writer = writer
         self._subscriptions: dict[str, object] = {}
-        self._types: dict[str, str] = {}
+        self._types: dict[str, tuple[str, OfferedQos]] = {}
         self.unknown: dict[str, str] = {}
 
     def _resolve(self, topic: str) -> str:
@@ -71,8 +71,8 @@ class TopicRecorder:
         with self._lock:
             self._writer = writer
             if writer is not None:
-                for topic, msgtype in self._types.items():
-                    writer.add_topic(topic, msgtype)
+                for topic, (msgtype, offered) in self._types.items():
+                    writer.add_topic(topic, msgtype, offered)
 
     def discover(self) -> None:
         """Subscribe to every wanted topic the graph has now and this recorder has not yet."""
@@ -87,26 +87,29 @@ class TopicRecorder:
                 self.unknown[topic] = msgtype
                 self.node.get_logger().warning(f"not recording {topic}: its type {msgtype} is not installed")
                 continue
+            offered = self._offered(topic)
             with self._lock:
                 if self._writer is not None:
                     try:
-                        self._writer.add_topic(topic, msgtype)
+                        self._writer.add_topic(topic, msgtype, offered)
                     except ValueError as error:
                         self.unknown[topic] = msgtype
                         self.node.get_logger().warning(f"not recording {topic}: {error}")
                         continue
-                self._types[topic] = msgtype
+                self._types[topic] = (msgtype, offered)
+            qos = QoSProfile(depth=QUEUE_DEPTH,
+                             reliability=ReliabilityPolicy.RELIABLE if offered.reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if offered.latched else DurabilityPolicy.VOLATILE)
             self._subscriptions[topic] = self.node.create_subscription(
-                kind, topic, lambda data, t=topic: self._on_message(t, data), self._qos(topic), raw=True)
+                kind, topic, lambda data, t=topic: self._on_message(t, data), qos, raw=True)
 
-    def _qos(self, topic: str) -> QoSProfile:
+    def _offered(self, topic: str) -> OfferedQos:
+        """The publishers' reliability (best effort if any is) and durability (latched if all are)."""
         publishers = self.node.get_publishers_info_by_topic(topic)
         best_effort = any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in publishers)
         latched = bool(publishers) and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
                                            for p in publishers)
-        return QoSProfile(depth=QUEUE_DEPTH,
-                          reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        return OfferedQos(reliable=not best_effort, latched=latched)
 
     def _on_message(self, topic: str, data: bytes) -> None:
         with self._lock:

@@ -157,3 +157,14 @@ def test_a_prompted_distance_is_asked_again_until_it_is_one(tmp_path):
     refusals = [line for line in done.stderr.splitlines() if "refused:" in line]
     assert len(refusals) == 3 and "not a number" in refusals[0] and "typed in mm" in refusals[2]
     assert [t.distance_m for t in load_trial(tmp_path / "t").throws] == [0.485]
+
+
+def test_the_experiments_core_imports_without_ros():
+    code = ("import sys\n"
+            "import origami_ros.experiments.bag, origami_ros.experiments.trial, origami_ros.experiments.compare\n"
+            "import origami_ros.experiments.calibrate, origami_ros.experiments.track\n"
+            "import origami_ros.experiments.synthetic_video, origami_ros.cli.experiments\n"
+            "ros = sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'std_srvs', 'sensor_msgs'))\n"
+            "assert not ros, ros\n")
+    done = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr

@@ -39,7 +39,7 @@ phase "a fresh venv in $VENV"
 pip_install --upgrade pip
 pip_install colcon-common-extensions colcon-ros ros-jazzy-ament-package
 # What rosdep installs from package.xml's exec_depends, at requirements.txt's versions (test-only lines left out)
-grep -vE '^(pytest|pytest-timeout|hypothesis|playwright)==' "$REPO/requirements.txt" > "$WORK/runtime.txt"
+grep -vE '^(pytest|pytest-timeout|hypothesis|playwright|mcap|mcap-ros2-support)==' "$REPO/requirements.txt" > "$WORK/runtime.txt"
 pip_install -r "$WORK/runtime.txt"
 
 # A workspace with the package as a user's clone (the tracked files, uncommitted edits included);

@@ -109,33 +109,101 @@ def test_a_malformed_reply_is_a_node_failure_with_its_reason(reply, reason):
         evaluate_on(_client(reply), (130.0, 0.11), timeout_s=1.0)
 
 
+class _Evaluator:
+    """A stand-in RemoteEvaluator: answers from ``answer(x)`` (an Evaluation, or raises)."""
+
+    def __init__(self, name: str, answer, ready: bool = True):
+        self.name, self._answer, self._ready, self.calls = name, answer, ready, []
+
+    def ready(self) -> bool:
+        return self._ready
+
+    def evaluate_design(self, x, timeout_s: float):
+        self.calls.append(tuple(x))
+        return self._answer(tuple(x))
+
+
+def _throw(x, preset: str = "default"):
+    from origami_ros.optimize.objective import Evaluation
+
+    return Evaluation(x[0], x[1], x[0] / 1000.0, True, True, 0.6, 0.1, preset)
+
+
 @pytest.mark.timeout(30)
 def test_remote_map_stops_with_a_clear_error_when_no_sim_node_is_ready():
-    from types import SimpleNamespace
-
-    from origami_ros.nodes.optimizer_node import RemoteMap
     from origami_ros.optimize.objective import CatapultObjective
+    from origami_ros.optimize.parallel import RemoteMap
 
-    dead = [SimpleNamespace(namespace=ns, retired_until=0.0, ready=lambda: False) for ns in ("sim0", "sim1")]
+    dead = [_Evaluator(ns, _throw, ready=False) for ns in ("sim0", "sim1")]
     remote = RemoteMap(dead, timeout_s=0.5, retries=2, log=lambda text: None)
     with pytest.raises(TimeoutError, match="no sim node ready .*sim0, sim1"):
-        remote(CatapultObjective(), [(130.0, 0.11), (150.0, 0.12)])
+        list(remote(CatapultObjective(), [(130.0, 0.11), (150.0, 0.12)]))
 
 
+@pytest.mark.timeout(30)
 def test_remote_map_scores_with_the_objective_and_gives_up_after_its_retries():
-    from origami_ros.nodes.optimizer_node import RemoteMap
-    from origami_ros.optimize.objective import CatapultObjective, Evaluation
+    from origami_ros.optimize.objective import CatapultObjective
+    from origami_ros.optimize.parallel import RemoteMap
 
-    good = _client(json.dumps({**Evaluation(130.0, 0.11, 0.4, True, True, 0.6, 0.1).to_dict(), "rebuilt": True}))
-    good.ready, good.retired_until = (lambda: True), 0.0
-    results = RemoteMap([good], timeout_s=1.0, retries=0, log=lambda text: None)(CatapultObjective(), [(130.0, 0.11)])
-    assert results[0][0] == 0.4 and results[0][1]["node"] == "sim0"
-    broken = _client("not json", "sim1")
-    broken.ready, broken.retired_until = (lambda: True), 0.0
+    good = _Evaluator("sim0", _throw)
+    results = list(RemoteMap([good], timeout_s=1.0, retries=0, log=lambda text: None)(CatapultObjective(), [(130.0, 0.11)]))
+    assert results[0][0] == 0.13 and results[0][1]["node"] == "sim0"
+
+    def broken_answer(x):
+        raise RuntimeError("evaluate replied malformed JSON (boom)")
+
     logged: list[str] = []
-    results = RemoteMap([broken], timeout_s=1.0, retries=0, log=logged.append)(CatapultObjective(), [(130.0, 0.11)])
+    broken = _Evaluator("sim1", broken_answer)
+    results = list(RemoteMap([broken], timeout_s=1.0, retries=0, log=logged.append)(CatapultObjective(), [(130.0, 0.11)]))
     assert results[0][0] == 0.0 and "gave up after 1 tries" in results[0][1]["error"]
     assert "malformed JSON" in logged[0]
     fast = CatapultObjective("fast")
-    results = RemoteMap([good], timeout_s=1.0, retries=0, log=logged.append)(fast, [(130.0, 0.11)])
+    results = list(RemoteMap([good], timeout_s=1.0, retries=0, log=logged.append)(fast, [(130.0, 0.11)]))
     assert results[0][0] == 0.0 and "preset 'default'" in results[0][1]["error"]
+
+
+@pytest.mark.timeout(30)
+def test_remote_map_keeps_the_order_retries_elsewhere_and_spreads_the_work():
+    import threading
+    import time as time_
+
+    from origami_ros.optimize.parallel import RemoteMap
+
+    failed_once = threading.Event()
+
+    def slow(x):
+        time_.sleep(0.05)
+        return _throw(x)
+
+    def flaky(x):
+        if not failed_once.is_set():
+            failed_once.set()
+            raise TimeoutError("no answer within 1 s")
+        return _throw(x)
+
+    designs = [(100.0 + i, 0.1) for i in range(12)]
+    a, b = _Evaluator("a", slow), _Evaluator("b", flaky)
+    evaluations = list(RemoteMap([a, b], timeout_s=5.0, retries=1, log=lambda text: None).evaluations(designs, "default"))
+    assert [(e.fold_angle_deg, e.arm_length_m) for e in evaluations] == designs   # in order, none lost
+    assert all(not e.failed for e in evaluations)
+    # b failed its one try and sat out the rest; a took that design again and every other one
+    assert failed_once.is_set() and len(b.calls) == 1 and sorted(a.calls) == designs
+
+
+def test_remote_map_streams_the_first_result_before_the_last_is_done():
+    import threading
+
+    from origami_ros.optimize.parallel import RemoteMap
+
+    release = threading.Event()
+
+    def held(x):
+        if x[0] > 100.0:
+            assert release.wait(10.0)
+        return _throw(x)
+
+    stream = RemoteMap([_Evaluator("a", held)], timeout_s=5.0, retries=0, log=lambda text: None).evaluations(
+        [(100.0, 0.1), (101.0, 0.1)], "default")
+    first = next(stream)          # returns while the second design is still held
+    release.set()
+    assert first.fold_angle_deg == 100.0 and next(stream).fold_angle_deg == 101.0

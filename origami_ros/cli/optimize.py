@@ -5,12 +5,43 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
 from . import values
 
 DEFAULT_OUT = "results/study"
+# a ROS namespace: name tokens (a letter or _ first) separated by /
+_NAMESPACE = re.compile(r"/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*/?")
+
+
+def _check_via_ros(args: argparse.Namespace) -> str | None:
+    """What is wrong with the --via-ros options (one line), or None."""
+    from ..pattern.materials import DEFAULT_FOLD_SET
+
+    if not args.via_ros:
+        return "error: --sim-nodes and --namespaces go with --via-ros" \
+            if args.namespaces or args.sim_nodes is not None else None
+    if args.fold_set != DEFAULT_FOLD_SET:
+        return (f"error: --fold-set {args.fold_set}: with --via-ros the sim nodes' own catapult sets the folds "
+                f"({DEFAULT_FOLD_SET}); run without --via-ros")
+    for text in args.namespaces:
+        if not _NAMESPACE.fullmatch(text):
+            return (f"error: --namespaces: '{values.shorten(text)}' is not a ROS namespace (name tokens of letters, "
+                    f"digits and _, not starting with a digit, separated by /)")
+    from ..nodes.optimize_via_ros import all_namespaces
+
+    try:
+        all_namespaces(_sim_nodes(args), args.namespaces)
+    except ValueError as error:
+        return f"error: {error}"
+    return None
+
+
+def _sim_nodes(args: argparse.Namespace) -> int:
+    """--sim-nodes, by default 2 without --namespaces and 0 with them."""
+    return args.sim_nodes if args.sim_nodes is not None else (0 if args.namespaces else 2)
 
 
 def _grid(text: str):
@@ -91,10 +122,21 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from ..optimize.sweep import run_sweep
+    problem = _check_via_ros(args)
+    if problem:
+        print(problem, file=sys.stderr)
+        return 2
+    if args.via_ros:
+        # the ROS shell lives in nodes/; imported only when asked, so the other commands need no rclpy
+        from ..nodes.optimize_via_ros import sweep_via_ros
 
-    result = run_sweep(args.out, args.grid, preset=args.preset, workers=args.workers, restart=args.restart,
-                       fold_set=args.fold_set)
+        result = sweep_via_ros(args.out, args.grid, preset=args.preset, sim_nodes=_sim_nodes(args),
+                               namespaces=args.namespaces, restart=args.restart)
+    else:
+        from ..optimize.sweep import run_sweep
+
+        result = run_sweep(args.out, args.grid, preset=args.preset, workers=args.workers, restart=args.restart,
+                           fold_set=args.fold_set)
     rate = result.evaluated / result.wall_time_s if result.wall_time_s > 0 else float("nan")
     print(f"sweep {result.grid} at preset {result.preset}: {result.evaluated} designs evaluated "
           f"({result.skipped} already done) in {result.wall_time_s:.1f} s ({rate:.1f} designs/s) -> {result.csv_path}")
@@ -102,11 +144,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_optimize(args: argparse.Namespace) -> int:
-    from ..pattern.materials import DEFAULT_FOLD_SET
-
-    if args.via_ros and args.fold_set != DEFAULT_FOLD_SET:
-        print(f"error: --fold-set {args.fold_set}: with --via-ros the sim nodes' own catapult sets the folds "
-              f"({DEFAULT_FOLD_SET}); run without --via-ros", file=sys.stderr)
+    problem = _check_via_ros(args)
+    if problem:
+        print(problem, file=sys.stderr)
         return 2
     if args.via_ros:
         # the ROS shell lives in nodes/; imported only when asked, so the other commands need no rclpy
@@ -120,7 +160,8 @@ def cmd_optimize(args: argparse.Namespace) -> int:
                 remove_outputs(Path(args.out), (OPTIMIZE_JSON, CHECKPOINT_DIR))
 
         result = optimize_via_ros(args.out, runs=args.runs, generations=args.generations, popsize=args.popsize,
-                                  seed=args.seed, preset=args.preset, sim_nodes=args.sim_nodes)
+                                  seed=args.seed, preset=args.preset, sim_nodes=_sim_nodes(args),
+                                  namespaces=args.namespaces)
     else:
         from ..optimize.runs import run_optimize
 
@@ -177,6 +218,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         fold_set(p)
         p.add_argument("--out", default=DEFAULT_OUT, help="result folder (default: %(default)s)")
 
+    def via_ros(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--via-ros", action="store_true",
+                       help="evaluate through sim nodes over ROS: --sim-nodes started here, and the running ones "
+                            "in --namespaces (on this machine or others of the ROS domain)")
+        p.add_argument("--sim-nodes", type=values.SIM_NODES, default=None,
+                       help="with --via-ros: sim nodes to start here, one per namespace sim0, sim1, ... "
+                            "(default: 2, or 0 with --namespaces)")
+        p.add_argument("--namespaces", nargs="+", default=[], metavar="NS",
+                       help="with --via-ros: namespaces of sim nodes already running (evaluation-only ones; "
+                            "see the README on several machines)")
+
     def restartable(p: argparse.ArgumentParser) -> None:
         p.add_argument("--restart", action="store_true",
                        help="discard what --out holds of this command and start afresh (default: resume)")
@@ -191,6 +243,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("sweep", help="throw every catapult design of a (theta, l) grid; resumable")
     p.add_argument("--grid", type=_grid, default=Grid(), help="THETAxLENGTH designs (default: 60x48 = 2880)")
+    via_ros(p)
     common(p)
     restartable(p)
     p.set_defaults(func=cmd_sweep)
@@ -202,9 +255,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"candidates per generation, at least {values.POPSIZE_MIN} (default: cma's, 6)")
     p.add_argument("--seed", type=values.SEED, default=0,
                    help=f"run i uses seed + i, 0 to {values.SEED_MAX} (default: %(default)s)")
-    p.add_argument("--via-ros", action="store_true",
-                   help="evaluate through sim nodes over ROS (starts --sim-nodes of them, one per namespace)")
-    p.add_argument("--sim-nodes", type=values.SIM_NODES, default=2, help="with --via-ros: sim nodes to start (default: 2)")
+    via_ros(p)
     common(p)
     restartable(p)
     p.set_defaults(func=cmd_optimize)

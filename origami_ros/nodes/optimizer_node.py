@@ -5,10 +5,10 @@ log); only the map over a generation's candidates changes: each candidate goes t
 (any number, by namespace, on this machine or others of the same ROS domain), which gets the design
 through the standard parameter service (`<ns>/sim_node/set_parameters`, `design.<name>`) and runs
 one episode (`<ns>/evaluate`), whose reply is read back as an ``Evaluation`` and scored by the
-objective's own rule (``CatapultObjective.outcome``), never rescored here. A node that fails, times
-out or replies malformed JSON costs a retry on another node, not the run; it sits out RETIRE_S
-before it gets work again. When no sim node is ready for ``timeout_s`` while nothing is being
-evaluated, the map stops with a TimeoutError naming the nodes.
+objective's own rule (``CatapultObjective.outcome``), never rescored here. The map over the nodes
+is ``optimize.parallel.RemoteMap``: a node that fails, times out or replies malformed JSON costs a
+retry on another node, not the run; when no sim node is ready for ``timeout_s`` while nothing is
+being evaluated, the map stops with a TimeoutError naming the nodes.
 
 Every timeout here is wall time (``time.monotonic``), never the node's ROS clock: the sim nodes an
 optimizer drives are evaluation-only and publish no ``/clock``, so under ``use_sim_time:=true`` a
@@ -19,12 +19,12 @@ from __future__ import annotations
 
 import json
 import math
-import queue
 import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Iterator, Sequence
 
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -34,9 +34,8 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from ..optimize.objective import DEFAULT_PRESET, PARAMETER_NAMES, Evaluation, failed_throw
-
-RETIRE_S = 5.0
+from ..optimize.objective import DEFAULT_PRESET, PARAMETER_NAMES, Evaluation
+from ..optimize.parallel import RemoteMap
 
 
 @dataclass(frozen=True)
@@ -60,17 +59,20 @@ def _ns(namespace: str) -> str:
 
 
 class SimNodeClient:
-    """Clients for one sim node: set the design, run an episode."""
+    """Clients for one sim node: set the design, run an episode; an ``optimize.parallel.RemoteEvaluator``."""
 
     def __init__(self, node: Node, namespace: str, group):
         base = _ns(namespace)
         self.namespace = namespace
+        self.name = namespace or "/"
         self.set_parameters = node.create_client(SetParameters, f"{base}/sim_node/set_parameters", callback_group=group)
         self.evaluate = node.create_client(Trigger, f"{base}/evaluate", callback_group=group)
-        self.retired_until = 0.0
 
     def ready(self) -> bool:
         return self.set_parameters.service_is_ready() and self.evaluate.service_is_ready()
+
+    def evaluate_design(self, x: Sequence[float], timeout_s: float) -> Evaluation:
+        return evaluate_on(self, x, timeout_s)
 
 
 def _wait(future, timeout_s: float):
@@ -114,85 +116,6 @@ def evaluate_on(client: SimNodeClient, x: Sequence[float], timeout_s: float) -> 
     return evaluation
 
 
-class RemoteMap:
-    """A map over sim nodes with the shape cmaes() expects: f(objective, points) -> results in order.
-
-    ``objective`` is the CatapultObjective the run was given: each sim node's Evaluation is scored
-    by its ``outcome`` (the same rule as in-process), and must be at the objective's preset.
-    A design that fails ``retries + 1`` times scores 0 with the reason. When no client is ready for
-    ``timeout_s`` while no evaluation is in flight, the map raises TimeoutError naming the nodes
-    (a node that is not ready costs no try, so without this bound dead nodes would hang the run).
-    """
-
-    def __init__(self, clients: list[SimNodeClient], timeout_s: float, retries: int, log=print):
-        self.clients, self.timeout_s, self.retries, self.log = clients, timeout_s, retries, log
-
-    def __call__(self, objective, points: Iterable[Sequence[float]]) -> list[tuple[float, dict]]:
-        points = list(points)
-        results: dict[int, tuple[float, dict]] = {}
-        work: queue.Queue = queue.Queue()
-        for i, x in enumerate(points):
-            work.put((i, x, 0))
-        lock = threading.Lock()
-        progress = {"in_flight": 0, "since": time.monotonic(), "stopped": None}
-
-        def give_up(x: Sequence[float], tries: int, error: object) -> tuple[float, dict]:
-            failed = failed_throw(dict(zip(PARAMETER_NAMES, x)), objective.preset, f"gave up after {tries} tries: {error}")
-            return objective.outcome(failed)
-
-        def worker(client: SimNodeClient) -> None:
-            while True:
-                with lock:
-                    if len(results) == len(points) or progress["stopped"] is not None:
-                        return
-                try:
-                    i, x, tries = work.get(timeout=0.1)
-                except queue.Empty:
-                    continue
-                if time.monotonic() < client.retired_until or not client.ready():
-                    work.put((i, x, tries))
-                    with lock:
-                        idle = time.monotonic() - progress["since"]
-                        if progress["in_flight"] == 0 and idle > self.timeout_s:
-                            names = ", ".join(c.namespace or "/" for c in self.clients)
-                            progress["stopped"] = TimeoutError(
-                                f"optimizer: no sim node ready for {idle:.1f} s (timeout_s {self.timeout_s:g}); "
-                                f"nodes: {names}")
-                    time.sleep(0.05)
-                    continue
-                with lock:
-                    progress["in_flight"] += 1
-                try:
-                    evaluation = evaluate_on(client, x, self.timeout_s)
-                    if evaluation.preset != objective.preset:
-                        raise RuntimeError(f"it evaluates at preset '{evaluation.preset}', the objective's is "
-                                           f"'{objective.preset}'")
-                    value = objective.outcome(evaluation)
-                    value[1]["node"] = client.namespace
-                except Exception as error:  # noqa: BLE001 - any failure of a node costs a retry elsewhere
-                    client.retired_until = time.monotonic() + RETIRE_S
-                    self.log(f"sim node '{client.namespace or '/'}' failed on {tuple(x)}: {error}; retrying elsewhere")
-                    value = give_up(x, tries + 1, error) if tries + 1 > self.retries else None
-                    if value is None:
-                        work.put((i, x, tries + 1))
-                finally:
-                    with lock:
-                        progress["in_flight"] -= 1
-                        progress["since"] = time.monotonic()
-                if value is not None:
-                    with lock:
-                        results[i] = value
-
-        threads = [threading.Thread(target=worker, args=(c,), daemon=True) for c in self.clients]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        if progress["stopped"] is not None:
-            raise progress["stopped"]
-        return [results[i] for i in range(len(points))]
-
-
 class OptimizerNode(Node):
     """Holds the sim-node clients, publishes progress on `optimizer/progress` (JSON per generation)."""
 
@@ -216,42 +139,58 @@ class OptimizerNode(Node):
             preset=str(get("preset", d.preset)))
 
     def wait_for_sim_nodes(self, timeout_s: float) -> None:
+        """Return once every sim node answers; TimeoutError naming those that do not."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if all(c.ready() for c in self.clients_):
                 return
             time.sleep(0.1)
-        missing = [c.namespace or "/" for c in self.clients_ if not c.ready()]
-        raise TimeoutError(f"sim nodes not answering after {timeout_s:g} s: {', '.join(missing)}")
+        missing = [c.name for c in self.clients_ if not c.ready()]
+        raise TimeoutError(f"sim nodes not answering after {timeout_s:g} s: {', '.join(missing)} (a node on another "
+                           f"host needs the same ROS_DOMAIN_ID and a discovery range or static peers that reach it)")
+
+    def remote_map(self) -> RemoteMap:
+        """The map over this node's sim nodes (for CMA-ES and for the sweep)."""
+        return RemoteMap(self.clients_, self.config.timeout_s, self.config.retries,
+                         log=lambda text: self.get_logger().warning(text))
 
     def optimize(self):
         """Run the configured CMA-ES runs through the sim nodes; returns OptimizeResult."""
         from ..optimize.runs import run_optimize
-
-        remote = RemoteMap(self.clients_, self.config.timeout_s, self.config.retries,
-                           log=lambda text: self.get_logger().warning(text))
 
         def publish(generation: dict) -> None:
             self.progress.publish(String(data=json.dumps(generation)))
 
         return run_optimize(Path(self.config.out_dir), runs=self.config.runs, generations=self.config.generations,
                             popsize=self.config.popsize or None, seed=self.config.seed, preset=self.config.preset,
-                            progress=False, map_fn=remote, on_generation=publish)
+                            progress=False, map_fn=self.remote_map(), on_generation=publish)
 
 
-def run_with_executor(node: OptimizerNode, sim_wait_s: float = 60.0):
-    """Spin ``node`` in a background thread, wait for the sim nodes, optimize, and stop spinning."""
-    from rclpy.executors import MultiThreadedExecutor
+@contextmanager
+def spinning(node: OptimizerNode, sim_wait_s: float = 60.0) -> Iterator[OptimizerNode]:
+    """Spin ``node`` in a background thread and wait for its sim nodes; stop spinning on exit.
 
-    executor = MultiThreadedExecutor(num_threads=4)
+    One thread is enough: no callback here blocks (the map's threads wait on futures), and a
+    single-threaded executor costs the least Python per reply.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner = threading.Thread(target=executor.spin, name="optimizer executor", daemon=True)
     spinner.start()
     try:
         node.wait_for_sim_nodes(sim_wait_s)
-        return node.optimize()
+        yield node
     finally:
         executor.shutdown()
+        spinner.join(timeout=5.0)
+
+
+def run_with_executor(node: OptimizerNode, sim_wait_s: float = 60.0):
+    """Spin ``node``, wait for the sim nodes, optimize, and stop spinning."""
+    with spinning(node, sim_wait_s):
+        return node.optimize()
 
 
 def main(args: list[str] | None = None) -> int:

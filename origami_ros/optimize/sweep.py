@@ -15,6 +15,7 @@ import csv
 import json
 import math
 import time
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable
@@ -23,7 +24,7 @@ import numpy as np
 
 from ..pattern.materials import DEFAULT_FOLD_SET
 from .objective import BOUNDS, DEFAULT_PRESET, Evaluation, evaluate
-from .parallel import worker_map
+from .parallel import RemoteMap, worker_map
 from .resume import RESTART_HINT, ResumeError, exclusive_folder, read_record, remove_outputs
 
 SWEEP_CSV = "sweep.csv"
@@ -152,23 +153,28 @@ def _check_meta(out_dir: Path, grid: Grid, preset: str, fold_set: str = DEFAULT_
 
 def run_sweep(out_dir: str | Path, grid: Grid = Grid(), preset: str = DEFAULT_PRESET, workers: int | None = None,
               progress: bool = True, limit: int | None = None, restart: bool = False,
-              fold_set: str = DEFAULT_FOLD_SET) -> SweepResult:
+              fold_set: str = DEFAULT_FOLD_SET, remote: RemoteMap | None = None) -> SweepResult:
     """Evaluate every design of ``grid`` not yet in ``out_dir/sweep.csv`` and append the results.
 
     workers: processes (default: every core). progress: a tqdm bar on stderr. limit: evaluate at
     most this many new designs (for tests and benchmarks), then stop as if killed. restart: delete
-    the folder's sweep first. fold_set: the folds' plastic set (``pattern.materials.FOLD_SETS``). Raises ``ResumeError`` when another sweep holds the folder, or what
-    it holds cannot be resumed.
+    the folder's sweep first. fold_set: the folds' plastic set (``pattern.materials.FOLD_SETS``).
+    remote: evaluate on these remote evaluators (sim nodes over ROS) instead of worker processes;
+    they build the default fold set, so another one is a ValueError. Raises ``ResumeError`` when
+    another sweep holds the folder, or what it holds cannot be resumed.
     """
+    if remote is not None and fold_set != DEFAULT_FOLD_SET:
+        raise ValueError(f"fold set {fold_set}: sim nodes build the catapult with its folds {DEFAULT_FOLD_SET}")
     out_dir = Path(out_dir)
     with exclusive_folder(out_dir):
         if restart:
             remove_outputs(out_dir, (SWEEP_CSV, SWEEP_META))
-        return _run_sweep_locked(out_dir, grid, preset, workers, progress, limit, fold_set)
+        return _run_sweep_locked(out_dir, grid, preset, workers, progress, limit, fold_set, remote)
 
 
 def _run_sweep_locked(out_dir: Path, grid: Grid, preset: str, workers: int | None, progress: bool,
-                      limit: int | None, fold_set: str = DEFAULT_FOLD_SET) -> SweepResult:
+                      limit: int | None, fold_set: str = DEFAULT_FOLD_SET,
+                      remote: RemoteMap | None = None) -> SweepResult:
     _check_meta(out_dir, grid, preset, fold_set)
     path = out_dir / SWEEP_CSV
     if path.exists():
@@ -180,12 +186,14 @@ def _run_sweep_locked(out_dir: Path, grid: Grid, preset: str, workers: int | Non
         todo = todo[: max(0, int(limit))]
     start = time.perf_counter()
     new_file = not path.exists() or path.stat().st_size == 0
-    with open(path, "a", newline="") as f, worker_map(workers, chunksize=2) as pmap:
+    pool = worker_map(workers, chunksize=2) if remote is None else nullcontext(None)
+    with open(path, "a", newline="") as f, pool as pmap:
         writer = csv.writer(f)
         if new_file:
             writer.writerow(COLUMNS)
             f.flush()
-        results: Iterable[Evaluation] = pmap(_evaluate_design, [(t, l, preset, fold_set) for t, l in todo])
+        results: Iterable[Evaluation] = remote.evaluations(todo, preset) if remote is not None else \
+            pmap(_evaluate_design, [(t, l, preset, fold_set) for t, l in todo])
         bar = None
         if progress:
             from tqdm import tqdm

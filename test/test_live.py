@@ -17,7 +17,7 @@ from origami_ros.pattern import load_pattern
 from origami_ros.pattern.types import FOLD_CONTROL, Keyframe
 from origami_ros.resources import patterns_dir
 from origami_ros.sim import Simulation
-from origami_ros.sim.live import CHUNK_STEPS, MAX_LAG_S, PROFILE_SETTLE_S, LiveSimulation
+from origami_ros.sim.live import CHUNK_STEPS, GUARD_EVERY_STEPS, MAX_LAG_S, PROFILE_SETTLE_S, LiveSimulation
 
 FOLD_SECONDS = 1.0     # the test schedule folds from 0 to 1 over this long
 
@@ -130,6 +130,23 @@ def test_flat_out_steps_a_chunk_per_call_and_paused_steps_nothing(catapult_patte
     live.set_paused(False)
     assert live.advance_due() == CHUNK_STEPS
     assert live.sim.time == pytest.approx(CHUNK_STEPS * live.dt)
+
+
+def test_a_wall_budget_cuts_a_chunk_at_the_next_guard_check(catapult_pattern):
+    clock = FakeClock()
+    live = LiveSimulation(Simulation.from_preset(catapult_pattern, "default"), 0.0, clock=clock)
+    ticking = live.sim.step
+
+    def slow_step(n, **kwargs):          # each step takes 1 ms of the (fake) wall clock
+        clock.now += 1e-3 * n
+        ticking(n, **kwargs)
+
+    live.sim.step = slow_step
+    # 25 ms of budget: the guard blocks of 10 steps end at 10, 20, 30 ms; the one past 25 ms is the last
+    assert live.advance_due(budget_s=0.025) == 3 * GUARD_EVERY_STEPS
+    assert live.advance_due(budget_s=0.0) == GUARD_EVERY_STEPS      # at least one block per call
+    assert live.advance_due(budget_s=10.0) == CHUNK_STEPS           # never more than a chunk
+    assert live.sim.time == pytest.approx((4 * GUARD_EVERY_STEPS + CHUNK_STEPS) * live.dt)
 
 
 # --- pause and step ----------------------------------------------------------------------------

@@ -201,6 +201,59 @@ def test_every_config_names_a_pattern_and_known_parameters():
         assert set(params) <= known, f"sim_{name}.yaml: unknown {set(params) - known}"
 
 
+def test_packed_state_messages_read_back_as_the_messages_they_stand_for():
+    """The node publishes its state topics as packed bytes (ros.packed): read back, each is the
+    message the topic is defined by, built the ordinary way from the same state."""
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from origami_ros.designs.catapult import catapult
+    from origami_ros.nodes.sim_node import (WORLD_FRAME, StateMessages, _pose, _world_header, clock_message,
+                                            object_markers, panel_markers)
+    from origami_ros.ros.messages import joint_state_msg, point_cloud_msg
+    from origami_ros.ros.packed import PackedMessage
+    from origami_ros.sim import Simulation
+    from origami_ros.sim.live import joint_efforts
+
+    sim = Simulation.from_preset(catapult(), "default")
+    packed = StateMessages(sim)
+    clock = PackedMessage(clock_message, 0)
+    sim.data.ctrl[:] = 0.3                          # a state in motion: every value differs from the start
+    sim.step(150)
+    t = sim.time
+    objects = [(o, _pose(sim.object_position(o.name), sim.object_quaternion(o.name))) for o in sim.pattern.objects]
+    expected = {
+        "joints": joint_state_msg(sim.control_names, sim.joint_positions(), sim.joint_velocities(), t,
+                                  efforts=joint_efforts(sim)),
+        "cloud": point_cloud_msg(sim.flex_vertices(), t, WORLD_FRAME),
+        "panels": panel_markers(sim.panel_triangles(), t),
+        "poses": PoseArray(header=_world_header(t), poses=[pose for _, pose in objects]),
+        "object_markers": object_markers(objects, _world_header(t)),
+    }
+    got = {
+        "joints": packed.joints.pack(t, StateMessages.joint_values(sim)),
+        "cloud": packed.cloud.pack(t, sim.flex_vertices()),
+        "panels": packed.panels.pack(t, StateMessages.triangle_values(sim)),
+        "poses": packed.poses.pack(t, StateMessages.object_values(sim)),
+        "object_markers": packed.object_markers.pack(t, StateMessages.object_values(sim)),
+    }
+    for name, message in expected.items():
+        # both read back, so float32 fields (colours) compare as what travels
+        assert deserialize_message(got[name], type(message)) == \
+            deserialize_message(serialize_message(message), type(message)), name
+    assert deserialize_message(clock.pack(t), Clock) == Clock(clock=_world_header(t).stamp)
+    assert t > 0.05 and abs(expected["joints"].position[0]) > 1e-3
+
+
+def test_a_layout_the_sentinels_cannot_find_is_refused():
+    from origami_ros.ros.messages import stamp
+    from origami_ros.ros.packed import PackedMessage
+
+    with pytest.raises(ValueError, match="value 0 occurs 0 times"):      # a build that drops its values
+        PackedMessage(lambda t, v: Clock(clock=stamp(t)), 1)
+    with pytest.raises(ValueError, match="no header carries"):           # a build that ignores the time
+        PackedMessage(lambda t, v: Clock(), 0)
+
+
 def test_topics_have_the_promised_names_types_and_sizes(ros, catapult_sim):
     joints = ros.wait_message("joint_states")
     assert list(joints.name) == ["left_motor", "right_motor"]

@@ -75,6 +75,7 @@ from ..ros.messages import ERROR, INTERFACE_STATUS, OK, TF_TOPIC, WARN, TFMessag
 from ..ros.messages import diagnostic_status, interface_values, joint_state_msg, parse_commands, point_cloud_msg
 from ..ros.messages import stamp, tf_message, tf_qos, transform_stamped
 from ..ros.node_main import spin_node
+from ..ros.packed import PackedMessage
 from ..sim import Simulation, run_episode
 from ..sim.controllers import controller_for
 from ..model.presets import PRESET_NAMES
@@ -245,6 +246,8 @@ class SimNode(Node):
         self._rtf_sample = (time.perf_counter(), 0.0)
         self._measured_rtf = 0.0
         self._eval_cache: tuple[tuple, Simulation] | None = None
+        self._state_messages: StateMessages | None = None
+        self._clock_message = PackedMessage(clock_message, 0)
         self._stop = threading.Event()
         self._wake = threading.Event()
 
@@ -303,8 +306,10 @@ class SimNode(Node):
     def _physics_loop(self) -> None:
         """Step the live simulation (LiveSimulation paces it) and publish what is due."""
         rtf = self.config.real_time_factor
+        next_publish = 0.0
         while not self._stop.is_set():
-            taken = self.live.advance_due()
+            # a chunk ends by the next publish, so the topics keep their rates however slow a step is
+            taken = self.live.advance_due(budget_s=next_publish)
             try:
                 next_publish = self._publish_due()
             except _rclpy.RCLError:
@@ -489,37 +494,59 @@ class SimNode(Node):
                 publishers[name]()
         return max(0.0, min(self._due.values()) - time.monotonic())
 
+    def _packed(self, sim: Simulation) -> "StateMessages":
+        """The state topics' packed messages for ``sim`` (made again when a rebuild swapped it)."""
+        if self._state_messages is None or self._state_messages.sim is not sim:
+            self._state_messages = StateMessages(sim)
+        return self._state_messages
+
     def _publish_joints(self) -> None:
+        """joint_states (and /tf) at the state rate; nothing is built for a topic nobody subscribes to."""
+        joints, tf = _wanted(self._joint_pub), self._tf_pub is not None and _wanted(self._tf_pub)
+        if not (joints or tf):
+            return
         with self.live.lock:
             sim = self.live.sim
             t = sim.time
-            msg = joint_state_msg(sim.control_names, sim.joint_positions(), sim.joint_velocities(), t,
-                                  efforts=joint_efforts(sim))
-            frames = scene_frames(sim) if self._tf_pub is not None else []
-        self._joint_pub.publish(msg)
-        if self._tf_pub is not None:
+            packed = self._packed(sim)
+            values = StateMessages.joint_values(sim) if joints else None
+            frames = scene_frames(sim) if tf else []
+        if joints:
+            self._joint_pub.publish(packed.joints.pack(t, values))
+        if tf:
             self._tf_pub.publish(tf_message([transform_stamped(WORLD_FRAME, f.name, f.position, f.quaternion, t)
                                              for f in frames]))
 
     def _publish_flex(self) -> None:
+        """flex_state, flex_markers, object_poses and object_markers, with one stamp."""
+        wanted = [_wanted(p) for p in (self._flex_pub, self._marker_pub, self._pose_pub, self._object_marker_pub)]
+        if not any(wanted):
+            return
         with self.live.lock:
             sim = self.live.sim
             t = sim.time
+            packed = self._packed(sim)
             vertices = sim.flex_vertices()
-            panels = sim.panel_triangles()
-            objects = [(o, _pose(sim.object_position(o.name), sim.object_quaternion(o.name)))
-                       for o in sim.pattern.objects]
-        self._flex_pub.publish(point_cloud_msg(vertices, t, WORLD_FRAME))
-        self._marker_pub.publish(panel_markers(panels, t))
-        header = Header(stamp=stamp(t), frame_id=WORLD_FRAME)
-        self._pose_pub.publish(PoseArray(header=header, poses=[pose for _, pose in objects]))
-        self._object_marker_pub.publish(object_markers(objects, header))
+            triangles = StateMessages.triangle_values(sim) if wanted[1] else None
+            objects = StateMessages.object_values(sim) if wanted[2] or wanted[3] else None
+        if wanted[0]:
+            # a non-finite vertex makes the cloud not dense, a field the packed layout holds fixed
+            finite = bool(np.isfinite(vertices).all())
+            self._flex_pub.publish(packed.cloud.pack(t, vertices) if finite else
+                                   point_cloud_msg(vertices, t, WORLD_FRAME))
+        if wanted[1]:
+            self._marker_pub.publish(packed.panels.pack(t, triangles))
+        if wanted[2]:
+            self._pose_pub.publish(packed.poses.pack(t, objects))
+        if wanted[3]:
+            self._object_marker_pub.publish(packed.object_markers.pack(t, objects))
 
     def _publish_clock(self) -> None:
         """/clock: the live sim time (back to 0 after a reset)."""
         with self.live.lock:
             t = self.live.sim.time
-        self._clock_pub.publish(Clock(clock=stamp(t)))
+        if _wanted(self._clock_pub):
+            self._clock_pub.publish(self._clock_message.pack(t))
 
     def _publish_diagnostics(self) -> None:
         live = self.live
@@ -575,7 +602,7 @@ def panel_markers(panels: list[tuple[str, np.ndarray]], time_s: float) -> Marker
     """One TRIANGLE_LIST marker per panel from (name, (T, 3, 3) corners in m), frame ``world``."""
     out = MarkerArray()
     for i, (name, triangles) in enumerate(panels):
-        marker = Marker(header=Header(stamp=stamp(time_s), frame_id=WORLD_FRAME), ns=name, id=i,
+        marker = Marker(header=_world_header(time_s), ns=name, id=i,
                         type=Marker.TRIANGLE_LIST, action=Marker.ADD)
         marker.pose.orientation.w = 1.0
         marker.scale.x = marker.scale.y = marker.scale.z = 1.0
@@ -584,6 +611,68 @@ def panel_markers(panels: list[tuple[str, np.ndarray]], time_s: float) -> Marker
         marker.points = [Point(x=float(x), y=float(y), z=float(z)) for x, y, z in triangles.reshape(-1, 3)]
         out.markers.append(marker)
     return out
+
+
+def _wanted(publisher) -> bool:
+    """Whether anyone subscribes: a message nobody receives is not built (nor sent)."""
+    return publisher.get_subscription_count() > 0
+
+
+def clock_message(time_s: float, values: np.ndarray | None = None) -> Clock:
+    """/clock at ``time_s`` (sim s)."""
+    return Clock(clock=stamp(time_s))
+
+
+def object_poses(objects: list[tuple[SceneObject, Pose]], header: Header) -> PoseArray:
+    """The scene's rigid bodies in pattern order."""
+    return PoseArray(header=header, poses=[pose for _, pose in objects])
+
+
+class StateMessages:
+    """The state topics of one Simulation as ``ros.packed.PackedMessage``s: built once per model
+    by the same functions the topics are defined by (``joint_state_msg``, ``point_cloud_msg``,
+    ``panel_markers``, ``object_poses``, ``object_markers``, ``clock_message``), then only their
+    numbers and stamps change. The ``*_values`` read-outs give each one's values, in its order."""
+
+    def __init__(self, sim: Simulation):
+        self.sim = sim
+        names = list(sim.control_names)
+        n = len(names)
+        panels = [(name, triangles.shape) for name, triangles in sim.panel_triangles()]
+        ends = np.cumsum([0] + [int(np.prod(shape)) for _, shape in panels])
+        objects = list(sim.pattern.objects)
+
+        def with_poses(values: np.ndarray) -> list[tuple[SceneObject, Pose]]:
+            return [(o, _pose(values[7 * i:7 * i + 3], values[7 * i + 3:7 * i + 7])) for i, o in enumerate(objects)]
+
+        self.joints = PackedMessage(lambda t, v: joint_state_msg(names, v[:n], v[n:2 * n], t, efforts=v[2 * n:]), 3 * n)
+        self.cloud = PackedMessage(lambda t, v: point_cloud_msg(v.reshape(-1, 3), t, WORLD_FRAME),
+                                   sim.flex_vertices().size, np.float32)
+        self.panels = PackedMessage(lambda t, v: panel_markers(
+            [(name, v[a:b].reshape(shape)) for (name, shape), a, b in zip(panels, ends[:-1], ends[1:])], t), ends[-1])
+        self.poses = PackedMessage(lambda t, v: object_poses(with_poses(v), _world_header(t)), 7 * len(objects))
+        self.object_markers = PackedMessage(lambda t, v: object_markers(with_poses(v), _world_header(t)),
+                                            7 * len(objects))
+
+    @staticmethod
+    def joint_values(sim: Simulation) -> np.ndarray:
+        """(3N,) positions, velocities, efforts of the controls (``joint_states``' order)."""
+        return np.concatenate([sim.joint_positions(), sim.joint_velocities(), joint_efforts(sim)])
+
+    @staticmethod
+    def triangle_values(sim: Simulation) -> np.ndarray:
+        """Every panel's triangle corners, panel by panel, m."""
+        return np.concatenate([triangles.reshape(-1) for _, triangles in sim.panel_triangles()])
+
+    @staticmethod
+    def object_values(sim: Simulation) -> np.ndarray:
+        """(7 O,) each object's position (3, m) and quaternion (4, w x y z), pattern order."""
+        return np.array([v for o in sim.pattern.objects
+                         for v in (*sim.object_position(o.name), *sim.object_quaternion(o.name))], dtype=float)
+
+
+def _world_header(time_s: float) -> Header:
+    return Header(stamp=stamp(time_s), frame_id=WORLD_FRAME)
 
 
 def _pose(position: np.ndarray, quaternion_wxyz: np.ndarray) -> Pose:

@@ -3,8 +3,8 @@ divergence policy (no ROS).
 
 ``LiveSimulation`` wraps one ``Simulation``. A caller's loop (the sim node's physics thread) calls
 ``advance_due()`` over and over: it steps what the clock allows at ``real_time_factor`` (sim s per
-wall s; 0 runs a chunk per call, flat out), in chunks of at most CHUNK_STEPS, with the stability
-guard every GUARD_EVERY_STEPS. Other threads command it (``command``, ``start_profile``,
+wall s; 0 runs a chunk per call, flat out), in chunks of at most CHUNK_STEPS (cut short when a
+wall-time budget runs out), with the stability guard every GUARD_EVERY_STEPS. Other threads command it (``command``, ``start_profile``,
 ``set_paused``, ``step``, ``reset``); every method takes ``lock``, which readers hold too while they
 read the Simulation (``with live.lock: live.sim.joint_positions()``).
 
@@ -39,9 +39,10 @@ from ..motors.limits import MOTOR_COMMAND_LIMITS
 from .guard import Divergence, StabilityGuard
 from .simulation import Simulation
 
-# the stepping loop steps at most this many steps while holding the lock, so services wait, and
-# publishing (done between chunks, on a fixed wall-clock grid) slips, by at most about 4 ms for
-# the catapult (~20 us a step); larger chunks measured no faster
+# the stepping loop steps at most this many steps while holding the lock, so services wait at most
+# that long (about 4 ms for the catapult at ~20 us a step; larger chunks measured no faster);
+# publishing, done between chunks on a fixed wall-clock grid, cuts a chunk short at its next guard
+# check through ``advance_due(budget_s)``, so it slips by at most one guard block
 CHUNK_STEPS = 200
 # the stability guard looks every this many steps (5 ms at the default 0.5 ms step): a check costs
 # about half a step, and non-finite states, MuJoCo warnings and energy or speed blow-ups persist
@@ -178,13 +179,17 @@ class LiveSimulation:
                 return CHUNK_STEPS
             return int(min(CHUNK_STEPS, max(0.0, math.floor(lag / self.dt))))
 
-    def advance_due(self) -> int:
-        """Step what ``steps_due`` allows; the number of steps taken (0 also after a divergence)."""
+    def advance_due(self, budget_s: float | None = None) -> int:
+        """Step what ``steps_due`` allows, for at most about ``budget_s`` wall seconds when given
+        (looked at between guard checks, so a caller that publishes on a wall-clock grid keeps its
+        rates however long a step takes); the number of steps taken (0 also after a divergence)."""
         with self.lock:
             due = self.steps_due()
             if due == 0:
                 return 0
-            return 0 if self._advance(due) is not None else due
+            deadline = None if budget_s is None else self._clock() + budget_s
+            taken, divergence = self._advance(due, deadline)
+            return 0 if divergence is not None else taken
 
     def step(self, n: int) -> str:
         """While paused, advance exactly ``n`` steps (following a running profile).
@@ -199,14 +204,15 @@ class LiveSimulation:
             left = n
             while left > 0:
                 chunk = min(CHUNK_STEPS, left)
-                if self._advance(chunk) is not None:
+                if self._advance(chunk)[1] is not None:
                     raise ValueError(f"step: {self.last_divergence}; the simulation was reset and stays paused")
                 left -= chunk
             return f"advanced {n} steps of {self.dt:g} s: sim t {start:.4f} -> {self._sim.time:.4f} s"
 
-    def _advance(self, n: int) -> Divergence | None:
+    def _advance(self, n: int, deadline: float | None = None) -> tuple[int, Divergence | None]:
         """Step ``n`` steps (under the lock), following a running profile, with the guard every
-        GUARD_EVERY_STEPS; a divergence runs the policy and is returned."""
+        GUARD_EVERY_STEPS, stopping early once the clock passes ``deadline``; (steps taken, the
+        divergence, which has run the policy, or None)."""
         sim, profile, guard = self._sim, self.profile, self._guard
         done = 0
         while done < n:
@@ -217,10 +223,12 @@ class LiveSimulation:
             divergence = guard.check(int(round(sim.time / self.dt)))
             if divergence is not None:
                 self._diverge(divergence)
-                return divergence
+                return done, divergence
+            if deadline is not None and self._clock() >= deadline:
+                break
         if profile is not None and sim.time >= profile.end_s - 1e-12:
             self._finish_profile(True, self._profile_report(profile))
-        return None
+        return done, None
 
     def _diverge(self, divergence: Divergence) -> None:
         self.divergences += 1

@@ -1,12 +1,18 @@
-"""What the ROS shell costs: sim_node flat out (real_time_factor 0, every topic published and
-subscribed) against a bare mj_step loop of the same catapult model, and the ``evaluate`` round trip
-against the same episode run in-process.
+"""What the ROS shell costs: sim_node flat out (real_time_factor 0, every topic at its default rate,
+a subscriber on each) against the same catapult model stepped without ROS, and the ``evaluate``
+round trip against the same episode in-process.
 
-    MUJOCO_GL=egl .venv/bin/python bench/ros_overhead.py [--seconds 5] [--repeats 2] [--evaluations 5]
+    MUJOCO_GL=egl .venv/bin/python bench/ros_overhead.py [--repeats 5] [--seconds 3] [--evaluations 3]
 
-Prints the figures; docs/ros.md records them with the machine they came from. The bare loop and the
-node are measured one after the other, alternately, so a change of load on a shared machine shows
-as spread between repeats.
+Two loops without ROS, in a process of their own with nothing else of this bench running (the node
+is stopped with SIGSTOP meanwhile):
+- bare: ``mujoco.mj_step`` over and over on the Simulation's model (no controls, no crease forces);
+- live: ``LiveSimulation.advance_due()`` flat out, the loop the node's physics thread runs
+  (``Simulation.step``: motors, crease forces, mj_step; the guard every 10 steps), minus ROS.
+Then the node, resumed (SIGCONT), for as long. Repeats interleave the three, so a change of load on
+a shared machine shows as spread between repeats rather than as a bias; the figures are medians,
+and the ratios medians of each repeat's own ratio. Real-time factor: sim s per wall s (the node's
+from the stamps of the ``joint_states`` it publishes).
 """
 
 from __future__ import annotations
@@ -14,14 +20,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import statistics
+import subprocess
 import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
-
-import mujoco
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "test"))
@@ -29,7 +35,57 @@ sys.path.insert(0, str(REPO))
 
 from ros_harness import NodeProcess, domain_for_this_run, wait_for  # noqa: E402
 
-BARE_STEPS = 20_000   # 10 s of sim at the default 0.5 ms step
+TOPICS = ("joint_states", "flex_state", "flex_markers", "object_poses", "object_markers", "/clock", "/diagnostics")
+
+
+def serve_baselines() -> None:
+    """The loops without ROS, on the node's model (the catapult's default design), one per line of
+    stdin ("bare S" or "live S": run for S wall seconds); each answers a JSON line with its
+    real-time factor and CPU s per sim s. Idle between requests, blocked on stdin."""
+    import mujoco
+
+    from origami_ros.designs.catapult import catapult
+    from origami_ros.sim import Simulation
+    from origami_ros.sim.live import LiveSimulation
+
+    sim = Simulation.from_preset(catapult(), "default")
+    live = LiveSimulation(sim, 0.0)
+    print("ready", flush=True)
+    for line in sys.stdin:
+        loop, seconds = line.split()
+        wall, cpu, sim0 = time.perf_counter(), time.process_time(), live.stepped_s
+        if loop == "bare":
+            m, d = sim.model, sim.data
+            t0 = d.time
+            while time.perf_counter() - wall < float(seconds):
+                for _ in range(20):
+                    mujoco.mj_step(m, d)
+            simulated = d.time - t0
+            live.reset()
+        else:
+            while time.perf_counter() - wall < float(seconds):
+                live.advance_due()
+            simulated = live.stepped_s - sim0
+        print(json.dumps({"rtf": simulated / (time.perf_counter() - wall),
+                          "cpu": (time.process_time() - cpu) / simulated}), flush=True)
+
+
+class Baselines:
+    """The baseline loops' process (``serve_baselines``), asked one loop at a time."""
+
+    def __init__(self):
+        self.proc = subprocess.Popen([sys.executable, __file__, "--serve-baselines"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, env=dict(os.environ, MUJOCO_GL="egl"))
+        assert self.proc.stdout.readline().strip() == "ready"
+
+    def run(self, loop: str, seconds: float) -> dict:
+        self.proc.stdin.write(f"{loop} {seconds}\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(30)
 
 
 def process_cpu_s(pid: int) -> float:
@@ -38,32 +94,8 @@ def process_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def bare_rtf(steps: int = BARE_STEPS) -> tuple[float, float, float]:
-    """Real-time factor of a bare mj_step loop, of the core's loop with the node's guard cadence,
-    and the bare loop's CPU seconds per sim second."""
-    from origami_ros.designs.catapult import catapult
-    from origami_ros.sim.live import GUARD_EVERY_STEPS
-    from origami_ros.sim import Simulation, StabilityGuard
-
-    sim = Simulation.from_preset(catapult(), "default")
-    m, d = sim.model, sim.data
-    start, cpu = time.perf_counter(), time.process_time()
-    for _ in range(steps):
-        mujoco.mj_step(m, d)
-    bare = d.time / (time.perf_counter() - start)
-    bare_cpu = (time.process_time() - cpu) / d.time
-    sim.reset()
-    guard = StabilityGuard(sim)
-    start = time.perf_counter()
-    for i in range(steps // GUARD_EVERY_STEPS):
-        sim.step(GUARD_EVERY_STEPS)
-        guard.check(i)
-    core = sim.time / (time.perf_counter() - start)
-    return bare, core, bare_cpu
-
-
 class Probe:
-    """A test-side node that subscribes to everything the sim node publishes."""
+    """A bench-side node subscribed to everything the sim node publishes."""
 
     def __init__(self, domain: int):
         from diagnostic_msgs.msg import DiagnosticArray
@@ -74,16 +106,16 @@ class Probe:
 
         from origami_ros.ros.probe import open_probe, spin_until_shutdown
 
-        self._spin_until_shutdown = spin_until_shutdown
-
+        kinds = {"joint_states": JointState, "flex_state": PointCloud2, "flex_markers": MarkerArray,
+                 "object_poses": PoseArray, "object_markers": MarkerArray, "/clock": Clock,
+                 "/diagnostics": DiagnosticArray}
         self.context, self.node, self.executor = open_probe("ros_overhead_probe", domain)
         self.counts: dict[str, int] = {}
         self.clients: dict = {}
         self.joint_time = None
-        for topic, kind in (("joint_states", JointState), ("flex_state", PointCloud2), ("flex_markers", MarkerArray),
-                            ("object_poses", PoseArray), ("/clock", Clock), ("/diagnostics", DiagnosticArray)):
-            self.node.create_subscription(kind, topic, self._count(topic), 10)
-        self.thread = threading.Thread(target=self._spin, daemon=True)
+        for topic in TOPICS:
+            self.node.create_subscription(kinds[topic], topic, self._count(topic), 10)
+        self.thread = threading.Thread(target=spin_until_shutdown, args=(self.context, self.executor), daemon=True)
         self.thread.start()
 
     def _count(self, topic: str):
@@ -93,10 +125,7 @@ class Probe:
                 self.joint_time = (time.perf_counter(), msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
         return callback
 
-    def _spin(self) -> None:
-        self._spin_until_shutdown(self.context, self.executor)
-
-    def call(self, kind, name: str, request, timeout: float = 60.0):
+    def call(self, kind, name: str, request, timeout: float = 120.0):
         """Call a service on a client kept for the run (no discovery in the timed path)."""
         client = self.clients.get(name)
         if client is None:
@@ -116,8 +145,8 @@ class Probe:
 
 
 def node_rtf(probe: Probe, pid: int, seconds: float) -> tuple[float, float, dict]:
-    """Sim seconds per wall second seen on joint_states over ``seconds`` of wall time, the node
-    process's CPU seconds per sim second, and the topic rates seen (Hz)."""
+    """Sim s per wall s seen on joint_states over ``seconds``, the node process's CPU s per sim s,
+    and the topic rates seen (Hz)."""
     time.sleep(0.5)
     before = dict(probe.counts)
     w0, s0 = probe.joint_time
@@ -129,76 +158,77 @@ def node_rtf(probe: Probe, pid: int, seconds: float) -> tuple[float, float, dict
     return (s1 - s0) / (w1 - w0), (c1 - c0) / (s1 - s0), rates
 
 
+def _runs(values: list[float]) -> str:
+    return ", ".join(f"{v:.2f}" for v in values)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=5.0, help="wall seconds per node measurement")
-    parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--evaluations", type=int, default=5)
+    parser.add_argument("--seconds", type=float, default=3.0, help="wall seconds per measurement")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--evaluations", type=int, default=3, help="evaluate round trips (0: none)")
+    parser.add_argument("--serve-baselines", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.serve_baselines:
+        serve_baselines()
+        return 0
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     from std_srvs.srv import SetBool, Trigger
-
-    from origami_ros.optimize.objective import evaluate
 
     domain = domain_for_this_run(150)
     log = Path(tempfile.mkdtemp()) / "sim_node.log"
     node = NodeProcess("origami_ros.nodes.sim_node",
                        ["--ros-args", "-p", "pattern:=catapult", "-p", "real_time_factor:=0"], domain, log)
     probe = Probe(domain)
+    baselines = Baselines()
+    rows: list[dict] = []
     try:
-        wait_for(lambda: probe.joint_time is not None, 30.0, what="joint_states")
-        bare, core, ros, bare_cpu, ros_cpu = [], [], [], [], []
-        rates: dict = {}
+        wait_for(lambda: probe.joint_time is not None, 60.0, what="joint_states")
         for _ in range(args.repeats):
+            os.killpg(node.proc.pid, signal.SIGSTOP)      # nothing of this bench runs beside the baselines
+            try:
+                bare, live = baselines.run("bare", args.seconds), baselines.run("live", args.seconds)
+            finally:
+                os.killpg(node.proc.pid, signal.SIGCONT)
+            row = {"bare": bare["rtf"], "live": live["rtf"], "live_cpu": live["cpu"]}
+            row["node"], row["node_cpu"], row["rates"] = node_rtf(probe, node.proc.pid, args.seconds)
+            rows.append(row)
+        round_trips = []
+        if args.evaluations:
             probe.call(SetBool, "set_pause", SetBool.Request(data=True))
-            b, c, bc = bare_rtf()
-            bare.append(b)
-            core.append(c)
-            bare_cpu.append(bc)
-            probe.call(SetBool, "set_pause", SetBool.Request(data=False))
-            r, rc, rates = node_rtf(probe, node.proc.pid, args.seconds)
-            ros.append(r)
-            ros_cpu.append(rc)
-        # what publishing alone costs: the paused node still publishes every topic at its rate
-        probe.call(SetBool, "set_pause", SetBool.Request(data=True))
-        time.sleep(0.5)
-        c0, w0 = process_cpu_s(node.proc.pid), time.perf_counter()
-        time.sleep(args.seconds)
-        paused_load = (process_cpu_s(node.proc.pid) - c0) / (time.perf_counter() - w0)
-        # evaluate: paused live sim (the fair comparison) and running flat out beside it
-        round_trips = {}
-        for paused in (True, False):
-            probe.call(SetBool, "set_pause", SetBool.Request(data=paused))
-            walls, episode = [], []
-            probe.call(Trigger, "evaluate", Trigger.Request())  # warm: discovery, first build
+            probe.call(Trigger, "evaluate", Trigger.Request())  # warm: discovery, the first build
             for _ in range(args.evaluations):
                 start = time.perf_counter()
-                reply = probe.call(Trigger, "evaluate", Trigger.Request())
-                walls.append(time.perf_counter() - start)
-                episode.append(json.loads(reply.message)["wall_time_s"])
-                distance = json.loads(reply.message)["metrics"]["distance_m"]
-            round_trips["paused" if paused else "running"] = (statistics.median(walls), statistics.median(episode))
-        local = [evaluate(130.0, 0.11) for _ in range(args.evaluations)]
-        in_process = statistics.median(e.wall_time_s for e in local)
+                reply = json.loads(probe.call(Trigger, "evaluate", Trigger.Request()).message)
+                round_trips.append((time.perf_counter() - start, reply["wall_time_s"]))
     finally:
+        baselines.close()
         probe.close()
         node.stop()
-    b, c, r = statistics.median(bare), statistics.median(core), statistics.median(ros)
-    print(f"catapult, preset default (0.5 ms step), {os.cpu_count()} cores")
-    print(f"bare mj_step loop          real-time factor {b:7.1f}   (runs: {', '.join(f'{x:.1f}' for x in bare)})")
-    print(f"core loop + guard /10 steps real-time factor {c:7.1f}   (runs: {', '.join(f'{x:.1f}' for x in core)})")
-    print(f"sim_node, all topics       real-time factor {r:7.1f}   (runs: {', '.join(f'{x:.1f}' for x in ros)})")
-    print(f"ROS overhead vs bare loop  {100 * (1 - r / b):5.1f} %   (vs core loop {100 * (1 - r / c):5.1f} %)")
-    bc, rc = statistics.median(bare_cpu), statistics.median(ros_cpu)
-    print(f"CPU per sim second         bare {1000 * bc:.1f} ms, sim_node process {1000 * rc:.1f} ms "
-          f"(all threads): +{100 * (rc / bc - 1):.1f} %")
-    print(f"paused node (publishing only) uses {100 * paused_load:.1f} % of a core: the floor of the overhead")
-    print("topic rates seen (Hz):     " + ", ".join(f"{t} {v:.0f}" for t, v in sorted(rates.items())))
-    for state, (wall, episode) in round_trips.items():
-        print(f"evaluate round trip, live sim {state:<7} {1000 * wall:6.1f} ms (node-side {1000 * episode:6.1f} ms)")
-    print(f"in-process objective.evaluate            {1000 * in_process:6.1f} ms   distance {distance:.4f} m "
-          f"(in-process {local[0].distance_m:.4f} m)")
+    column = {k: [r[k] for r in rows] for k in ("bare", "live", "node")}
+    print(f"catapult, preset default (0.5 ms step), {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.2f}; {args.repeats} interleaved repeats of {args.seconds:g} s")
+    print(f"bare mj_step loop            real-time factor {statistics.median(column['bare']):7.2f}  "
+          f"(runs: {_runs(column['bare'])})")
+    print(f"live loop, no ROS            real-time factor {statistics.median(column['live']):7.2f}  "
+          f"(runs: {_runs(column['live'])})")
+    print(f"sim_node, every topic        real-time factor {statistics.median(column['node']):7.2f}  "
+          f"(runs: {_runs(column['node'])})")
+    vs_bare = [r["node"] / r["bare"] for r in rows]
+    vs_live = [r["node"] / r["live"] for r in rows]
+    print(f"sim_node / bare loop         {statistics.median(vs_bare):.3f}  (runs: {_runs(vs_bare)})")
+    print(f"sim_node / live loop         {statistics.median(vs_live):.3f}  (runs: {_runs(vs_live)}): what ROS costs")
+    print(f"live loop / bare loop        {statistics.median(column['live']) / statistics.median(column['bare']):.3f}"
+          f"  (the physics' own Python per step: motors, crease forces)")
+    cpu = [r["node_cpu"] / r["live_cpu"] for r in rows]
+    print(f"CPU per sim s, node / live   {statistics.median(cpu):.3f}  (runs: {_runs(cpu)}; the node's process, "
+          f"every thread, against the live loop's: what ROS costs, less sensitive to load)")
+    rates = rows[-1]["rates"]
+    print("topic rates seen, last repeat (Hz): " + ", ".join(f"{t} {rates.get(t, 0):.0f}" for t in TOPICS))
+    if round_trips:
+        print(f"evaluate round trip, live sim paused: {1000 * statistics.median(w for w, _ in round_trips):.1f} ms "
+              f"(node-side {1000 * statistics.median(e for _, e in round_trips):.1f} ms)")
     return 0
 
 

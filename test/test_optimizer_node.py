@@ -207,3 +207,34 @@ def test_remote_map_streams_the_first_result_before_the_last_is_done():
     first = next(stream)          # returns while the second design is still held
     release.set()
     assert first.fold_angle_deg == 100.0 and next(stream).fold_angle_deg == 101.0
+
+
+@pytest.mark.parametrize("argv, reason", [
+    (["sweep", "--namespaces", "a0"], "go with --via-ros"),
+    (["sweep", "--sim-nodes", "2"], "go with --via-ros"),
+    (["sweep", "--via-ros", "--namespaces", "1a"], "'1a' is not a ROS namespace"),
+    (["optimize", "--via-ros", "--sim-nodes", "2", "--namespaces", "sim1"], "sim1 is named twice"),
+    (["sweep", "--via-ros", "--fold-set", "flat"], "--fold-set flat: with --via-ros"),
+])
+def test_via_ros_options_are_checked_before_anything_starts(tmp_path, capsys, argv, reason):
+    from origami_ros.cli import main
+
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and reason in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_sweep_via_ros_writes_the_in_process_rows(tmp_path, monkeypatch):
+    from origami_ros.cli import main
+    from origami_ros.optimize.sweep import Grid, read_sweep, run_sweep
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_for_this_run(offset=90)))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    assert main(["sweep", "--via-ros", "--sim-nodes", "1", "--grid", "2x2", "--out", str(tmp_path / "ros")]) == 0
+    run_sweep(tmp_path / "local", Grid(2, 2), workers=1, progress=False)
+
+    def rows(folder):
+        return sorted(tuple(v for k, v in r.items() if k != "wall_time_s") for r in read_sweep(folder / "sweep.csv"))
+
+    assert rows(tmp_path / "ros") == rows(tmp_path / "local") and len(rows(tmp_path / "local")) == 4

@@ -215,7 +215,10 @@ def test_packed_state_messages_read_back_as_the_messages_they_stand_for():
     from origami_ros.sim.live import joint_efforts
 
     sim = Simulation.from_preset(catapult(), "default")
-    packed = StateMessages(sim)
+    # several in a row: each serialization leaves the last one's bytes (sentinels) in CDR's padding
+    every = [StateMessages(sim) for _ in range(4)]
+    assert all(not p.unpacked for p in every)
+    packed = every[-1]
     clock = PackedMessage(clock_message, 0)
     sim.data.ctrl[:] = 0.3                          # a state in motion: every value differs from the start
     sim.step(150)

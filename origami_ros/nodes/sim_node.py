@@ -75,7 +75,7 @@ from ..ros.messages import ERROR, INTERFACE_STATUS, OK, TF_TOPIC, WARN, TFMessag
 from ..ros.messages import diagnostic_status, interface_values, joint_state_msg, parse_commands, point_cloud_msg
 from ..ros.messages import stamp, tf_message, tf_qos, transform_stamped
 from ..ros.node_main import spin_node
-from ..ros.packed import PackedMessage
+from ..ros.packed import PlainMessage, packed_or_plain
 from ..sim import Simulation, run_episode
 from ..sim.controllers import controller_for
 from ..model.presets import PRESET_NAMES
@@ -247,7 +247,7 @@ class SimNode(Node):
         self._measured_rtf = 0.0
         self._eval_cache: tuple[tuple, Simulation] | None = None
         self._state_messages: StateMessages | None = None
-        self._clock_message = PackedMessage(clock_message, 0)
+        self._clock_message = packed_or_plain(clock_message, 0)
         self._stop = threading.Event()
         self._wake = threading.Event()
 
@@ -498,6 +498,8 @@ class SimNode(Node):
         """The state topics' packed messages for ``sim`` (made again when a rebuild swapped it)."""
         if self._state_messages is None or self._state_messages.sim is not sim:
             self._state_messages = StateMessages(sim)
+            if self._state_messages.unpacked:
+                self.get_logger().warning(f"publishing some state topics unpacked: {self._state_messages.unpacked}")
         return self._state_messages
 
     def _publish_joints(self) -> None:
@@ -645,14 +647,18 @@ class StateMessages:
         def with_poses(values: np.ndarray) -> list[tuple[SceneObject, Pose]]:
             return [(o, _pose(values[7 * i:7 * i + 3], values[7 * i + 3:7 * i + 7])) for i, o in enumerate(objects)]
 
-        self.joints = PackedMessage(lambda t, v: joint_state_msg(names, v[:n], v[n:2 * n], t, efforts=v[2 * n:]), 3 * n)
-        self.cloud = PackedMessage(lambda t, v: point_cloud_msg(v.reshape(-1, 3), t, WORLD_FRAME),
-                                   sim.flex_vertices().size, np.float32)
-        self.panels = PackedMessage(lambda t, v: panel_markers(
+        self.joints = packed_or_plain(lambda t, v: joint_state_msg(names, v[:n], v[n:2 * n], t, efforts=v[2 * n:]),
+                                      3 * n)
+        self.cloud = packed_or_plain(lambda t, v: point_cloud_msg(v.reshape(-1, 3), t, WORLD_FRAME),
+                                     sim.flex_vertices().size, np.float32)
+        self.panels = packed_or_plain(lambda t, v: panel_markers(
             [(name, v[a:b].reshape(shape)) for (name, shape), a, b in zip(panels, ends[:-1], ends[1:])], t), ends[-1])
-        self.poses = PackedMessage(lambda t, v: object_poses(with_poses(v), _world_header(t)), 7 * len(objects))
-        self.object_markers = PackedMessage(lambda t, v: object_markers(with_poses(v), _world_header(t)),
-                                            7 * len(objects))
+        self.poses = packed_or_plain(lambda t, v: object_poses(with_poses(v), _world_header(t)), 7 * len(objects))
+        self.object_markers = packed_or_plain(lambda t, v: object_markers(with_poses(v), _world_header(t)),
+                                              7 * len(objects))
+        plain = [m.reason for m in (self.joints, self.cloud, self.panels, self.poses, self.object_markers)
+                 if isinstance(m, PlainMessage)]
+        self.unpacked = "; ".join(plain)     # why a topic is built the slow way ('' when none is)
 
     @staticmethod
     def joint_values(sim: Simulation) -> np.ndarray:

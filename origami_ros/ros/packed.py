@@ -29,10 +29,11 @@ from rclpy.serialization import serialize_message
 from .messages import stamp
 
 # sentinels: integers far from any coordinate, frame id or length a message holds, exactly
-# representable in the value's type (float32 holds integers exactly below 2**24)
-_FIRST_SENTINEL = {np.dtype(np.float64): 2.0 ** 40, np.dtype(np.float32): 2.0 ** 23}
-_MAX_VALUES = {np.dtype(np.float64): 2 ** 40, np.dtype(np.float32): 2 ** 23}
-SENTINEL_TIME_S = 2_000_000_001.123456789   # a stamp no sim or wall clock shows
+# representable in the value's type (float32 holds integers exactly below 2**24); two sets, since
+# CDR's padding bytes are left as the serializer's buffer had them and may hold stale copies of a
+# sentinel: a value's place is where the first set's k-th value and the second set's are both found
+_SENTINELS = {np.dtype(np.float64): (2.0 ** 40, 2.0 ** 41), np.dtype(np.float32): (2.0 ** 21, 2.0 ** 22)}
+_SENTINEL_TIMES_S = (2_000_000_001.123456789, 2_100_000_002.987654321)   # stamps no clock shows
 _LITTLE_ENDIAN_CDR = b"\x00\x01"            # the encapsulation header's representation id
 
 
@@ -41,23 +42,24 @@ def _stamp_bytes(time_s: float) -> bytes:
     return np.array([t.sec], "<i4").tobytes() + np.array([t.nanosec], "<u4").tobytes()
 
 
-def _windows(data: np.ndarray, width: int) -> np.ndarray:
-    """The little-endian unsigned integer of every ``width``-byte window of ``data`` (uint8), by offset."""
-    view = np.lib.stride_tricks.sliding_window_view(data, width).astype(np.uint64)
+def _windows(data: bytes, width: int) -> np.ndarray:
+    """The little-endian unsigned integer of every ``width``-byte window of ``data``, by offset."""
+    view = np.lib.stride_tricks.sliding_window_view(np.frombuffer(data, dtype=np.uint8), width).astype(np.uint64)
     return (view << (np.arange(width, dtype=np.uint64) * np.uint64(8))).sum(axis=1, dtype=np.uint64)
 
 
-def _offsets_of(windows: np.ndarray, patterns: np.ndarray, what: str) -> np.ndarray:
-    """The one offset at which each pattern occurs; ValueError when one occurs never or twice."""
-    order = np.argsort(windows, kind="stable")
-    ranked = windows[order]
-    first = np.searchsorted(ranked, patterns, side="left")
-    last = np.searchsorted(ranked, patterns, side="right")
-    count = last - first
-    if not np.all(count == 1):
-        bad = int(np.argmax(count != 1))
-        raise ValueError(f"packed message: {what} {bad} occurs {int(count[bad])} times in the serialized template")
-    return order[first]
+def _patterns(values: np.ndarray) -> np.ndarray:
+    """The window integer each value's little-endian bytes make."""
+    width = values.dtype.itemsize
+    return np.frombuffer(values.astype(values.dtype.newbyteorder("<")).tobytes(), dtype=f"<u{width}").astype(np.uint64)
+
+
+def _places(first: np.ndarray, second: np.ndarray, a: np.ndarray, b: np.ndarray) -> list[np.ndarray]:
+    """For each k, the offsets where window ``first`` holds a[k] and window ``second`` holds b[k]."""
+    order = np.argsort(first, kind="stable")
+    ranked = first[order]
+    lo, hi = np.searchsorted(ranked, a, side="left"), np.searchsorted(ranked, a, side="right")
+    return [np.sort(order[i:j][second[order[i:j]] == bk]) for i, j, bk in zip(lo, hi, b)]
 
 
 class PackedMessage:
@@ -69,22 +71,26 @@ class PackedMessage:
 
     def __init__(self, build: Callable[[float, np.ndarray], Any], size: int, dtype: type = np.float64):
         self.size, self.dtype = int(size), np.dtype(dtype)
-        if self.size >= _MAX_VALUES[self.dtype]:
+        sentinels = [(start + np.arange(self.size)).astype(self.dtype) for start in _SENTINELS[self.dtype]]
+        if self.size and sentinels[0][-1] >= sentinels[1][0]:
             raise ValueError(f"packed message: {self.size} values is more than its sentinels can tell apart")
-        sentinels = (_FIRST_SENTINEL[self.dtype] + np.arange(self.size)).astype(self.dtype)
-        template = serialize_message(build(SENTINEL_TIME_S, sentinels))
-        if template[:2] != _LITTLE_ENDIAN_CDR:
+        templates = [serialize_message(build(t, v)) for t, v in zip(_SENTINEL_TIMES_S, sentinels)]
+        if len(templates[0]) != len(templates[1]):
+            raise ValueError("packed message: the layout changes with the values")
+        if templates[0][:2] != _LITTLE_ENDIAN_CDR:
             raise ValueError("packed message: the serialized template is not little-endian CDR")
-        data = np.frombuffer(template, dtype=np.uint8)
         width = self.dtype.itemsize
-        patterns = np.frombuffer(sentinels.astype(self.dtype.newbyteorder("<")).tobytes(), dtype=f"<u{width}")
-        self._value_at = _offsets_of(_windows(data, width), patterns.astype(np.uint64), "value") \
-            if self.size else np.zeros(0, dtype=np.intp)
-        stamp_pattern = np.frombuffer(_stamp_bytes(SENTINEL_TIME_S), dtype="<u8")[0]
-        self._stamp_at = np.flatnonzero(_windows(data, 8) == stamp_pattern)
+        places = _places(_windows(templates[0], width), _windows(templates[1], width),
+                         _patterns(sentinels[0]), _patterns(sentinels[1]))
+        for k, found in enumerate(places):
+            if found.size != 1:
+                raise ValueError(f"packed message: value {k} occurs {found.size} times in the serialized template")
+        self._value_at = np.array([found[0] for found in places], dtype=np.intp)
+        stamps = [np.frombuffer(_stamp_bytes(t), dtype="<u8").astype(np.uint64) for t in _SENTINEL_TIMES_S]
+        self._stamp_at = _places(_windows(templates[0], 8), _windows(templates[1], 8), *stamps)[0]
         if self._stamp_at.size == 0:
             raise ValueError("packed message: no header carries the build's stamp")
-        self._template = bytearray(template)
+        self._template = bytearray(templates[0])
         self._value_bytes = self._value_at[:, None] + np.arange(width)     # (size, width) byte offsets
         self._stamp_bytes = self._stamp_at[:, None] + np.arange(8)
 
@@ -98,3 +104,22 @@ class PackedMessage:
             out[self._value_bytes] = flat.view(np.uint8).reshape(self.size, -1)
         out[self._stamp_bytes] = np.frombuffer(_stamp_bytes(time_s), dtype=np.uint8)
         return out.tobytes()
+
+
+class PlainMessage:
+    """The stand-in for a layout that cannot be packed: ``pack`` builds the message itself."""
+
+    def __init__(self, build: Callable[[float, np.ndarray], Any], reason: str):
+        self._build, self.reason = build, reason
+
+    def pack(self, time_s: float, values: np.ndarray | None = None) -> Any:
+        return self._build(time_s, values)
+
+
+def packed_or_plain(build: Callable[[float, np.ndarray], Any], size: int,
+                    dtype: type = np.float64) -> PackedMessage | PlainMessage:
+    """A PackedMessage, or where its layout cannot be packed the plain message (same content, slower)."""
+    try:
+        return PackedMessage(build, size, dtype)
+    except ValueError as error:
+        return PlainMessage(build, str(error))

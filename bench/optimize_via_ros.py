@@ -14,9 +14,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -33,6 +35,23 @@ def candidates(path: Path) -> list:
             for r in data["runs"] for g in r["generations"] for c in g["candidates"]]
 
 
+def own_cpu_s() -> float:
+    """CPU s of this process, every thread."""
+    return time.process_time()
+
+
+def children_cpu_s() -> float:
+    """CPU s of this process's children that have ended (the in-process run's pool workers)."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def process_cpu_s(pid: int) -> float:
+    """CPU s of a running process (a sim node), every thread, from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def _runs(values: list[float]) -> str:
     return ", ".join(f"{v:.2f}" for v in values)
 
@@ -45,22 +64,37 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=3)
     args = parser.parse_args()
-    from origami_ros.nodes.optimize_via_ros import SIM_WAIT_S, _sim_nodes_up
-    from origami_ros.nodes.optimizer_node import spinning
+    import rclpy
+
+    from origami_ros.nodes.bringup import stop_process_groups
+    from origami_ros.nodes.optimize_via_ros import SIM_WAIT_S, start_sim_nodes
+    from origami_ros.nodes.optimizer_node import OptimizerConfig, OptimizerNode, spinning
     from origami_ros.optimize.runs import run_optimize
 
     settings = dict(runs=1, generations=args.generations, popsize=args.popsize, seed=args.seed, progress=False)
-    local_s, ros_s, same = [], [], []
-    with tempfile.TemporaryDirectory() as tmp, _sim_nodes_up(args.workers, (), "default") as node, \
-            spinning(node, SIM_WAIT_S):
-        for i in range(args.repeats):
-            local = run_optimize(Path(tmp) / f"local{i}", workers=args.workers, **settings)
-            remote = run_optimize(Path(tmp) / f"ros{i}", map_fn=node.remote_map(), **settings)
-            local_s.append(local.wall_time_s)
-            ros_s.append(remote.wall_time_s)
-            same.append(candidates(local.json_path) == candidates(remote.json_path))
-            n = len(candidates(local.json_path))
+    local_s, ros_s, local_cpu, ros_cpu, same = [], [], [], [], []
+    namespaces, procs = start_sim_nodes(args.workers, "default")
+    rclpy.init()
+    node = OptimizerNode(OptimizerConfig(namespaces=tuple(namespaces)))
+    try:
+        with tempfile.TemporaryDirectory() as tmp, spinning(node, SIM_WAIT_S):
+            for i in range(args.repeats):
+                cpu = own_cpu_s() + children_cpu_s()
+                local = run_optimize(Path(tmp) / f"local{i}", workers=args.workers, **settings)
+                local_cpu.append(own_cpu_s() + children_cpu_s() - cpu)
+                cpu = own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs)
+                remote = run_optimize(Path(tmp) / f"ros{i}", map_fn=node.remote_map(), **settings)
+                ros_cpu.append(own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs) - cpu)
+                local_s.append(local.wall_time_s)
+                ros_s.append(remote.wall_time_s)
+                same.append(candidates(local.json_path) == candidates(remote.json_path))
+                n = len(candidates(local.json_path))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        stop_process_groups(procs)
     ratios = [a / b for a, b in zip(local_s, ros_s)]
+    cpu_ratios = [b / a for a, b in zip(local_cpu, ros_cpu)]
     print(f"CMA-ES, 1 run of {args.generations} generations of {args.popsize} plus the start = {n} evaluations, "
           f"seed {args.seed}; {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; "
           f"{args.repeats} interleaved repeats")
@@ -70,6 +104,8 @@ def main() -> int:
           f"({n / statistics.median(ros_s):.1f} evaluations/s; runs: {_runs(ros_s)})")
     print(f"throughput ratio        {statistics.median(ratios):.3f} (via ROS / in-process; runs: {_runs(ratios)}; "
           f"goal >= 0.95)")
+    print(f"CPU s, via ROS / in-process {statistics.median(cpu_ratios):.3f} (runs: {_runs(cpu_ratios)}; every "
+          f"process of each, this one included: what ROS costs, less sensitive to load)")
     print(f"same results            {'yes' if all(same) else 'NO'} ({sum(same)} of {len(same)} repeats)")
     return 0
 

@@ -8,8 +8,9 @@ Two loops without ROS, in a process of their own with nothing else of this bench
 is stopped with SIGSTOP meanwhile):
 - bare: ``mujoco.mj_step`` over and over on the Simulation's model (no controls, no crease forces);
 - live: ``LiveSimulation.advance_due()`` flat out, the loop the node's physics thread runs
-  (``Simulation.step``: motors, crease forces, mj_step; the guard every 10 steps), minus ROS.
-Then the node, resumed (SIGCONT), for as long. Repeats interleave the three, so a change of load on
+  (``Simulation.step``: motors, crease forces, mj_step; the guard every 10 steps), minus ROS,
+  from the start pose.
+Then the node, reset to the start pose and resumed (SIGCONT), for as long. Repeats interleave the three, so a change of load on
 a shared machine shows as spread between repeats rather than as a bias; the figures are medians,
 and the ratios medians of each repeat's own ratio. Real-time factor: sim s per wall s (the node's
 from the stamps of the ``joint_states`` it publishes).
@@ -35,6 +36,7 @@ sys.path.insert(0, str(REPO))
 
 from ros_harness import NodeProcess, domain_for_this_run, wait_for  # noqa: E402
 
+WARM_S = 0.5      # wall s each loop runs before it is measured (the node: after its reset and resume)
 TOPICS = ("joint_states", "flex_state", "flex_markers", "object_poses", "object_markers", "/clock", "/diagnostics")
 
 
@@ -63,6 +65,10 @@ def serve_baselines() -> None:
             simulated = d.time - t0
             live.reset()
         else:
+            live.reset()                  # the node's measurement starts from its reset too
+            while time.perf_counter() - wall < WARM_S:
+                live.advance_due()
+            wall, cpu, sim0 = time.perf_counter(), time.process_time(), live.stepped_s
             while time.perf_counter() - wall < float(seconds):
                 live.advance_due()
             simulated = live.stepped_s - sim0
@@ -147,7 +153,7 @@ class Probe:
 def node_rtf(probe: Probe, pid: int, seconds: float) -> tuple[float, float, dict]:
     """Sim s per wall s seen on joint_states over ``seconds``, the node process's CPU s per sim s,
     and the topic rates seen (Hz)."""
-    time.sleep(0.5)
+    time.sleep(WARM_S)
     before = dict(probe.counts)
     w0, s0 = probe.joint_time
     c0 = process_cpu_s(pid)
@@ -186,11 +192,15 @@ def main() -> int:
     try:
         wait_for(lambda: probe.joint_time is not None, 60.0, what="joint_states")
         for _ in range(args.repeats):
+            # the node from t = 0 like the live loop (a step's cost follows the scene's contacts)
+            probe.call(SetBool, "set_pause", SetBool.Request(data=True))
+            probe.call(Trigger, "reset", Trigger.Request())
             os.killpg(node.proc.pid, signal.SIGSTOP)      # nothing of this bench runs beside the baselines
             try:
                 bare, live = baselines.run("bare", args.seconds), baselines.run("live", args.seconds)
             finally:
                 os.killpg(node.proc.pid, signal.SIGCONT)
+            probe.call(SetBool, "set_pause", SetBool.Request(data=False))
             row = {"bare": bare["rtf"], "live": live["rtf"], "live_cpu": live["cpu"]}
             row["node"], row["node_cpu"], row["rates"] = node_rtf(probe, node.proc.pid, args.seconds)
             rows.append(row)

@@ -257,6 +257,29 @@ def test_a_layout_the_sentinels_cannot_find_is_refused():
         PackedMessage(lambda t, v: Clock(), 0)
 
 
+def test_the_sender_publishes_in_order_and_drops_the_newest_past_its_backlog():
+    from origami_ros.ros.sender import MAX_BACKLOG, Sender
+
+    entered, release, published = threading.Event(), threading.Event(), []
+
+    class Gate:
+        topic_name = "gate"
+
+        def publish(self, message):
+            entered.set()
+            assert release.wait(10.0)
+            published.append(message)
+
+    sender = Sender("test sender", lambda: False, lambda text: None)
+    sender.send(Gate(), 0)
+    assert entered.wait(10.0)                    # the thread holds message 0; the queue is empty
+    for i in range(1, MAX_BACKLOG + 6):
+        sender.send(Gate(), i)
+    release.set()
+    sender.close()
+    assert published == list(range(MAX_BACKLOG + 1)) and sender.dropped == 5
+
+
 def test_topics_have_the_promised_names_types_and_sizes(ros, catapult_sim):
     joints = ros.wait_message("joint_states")
     assert list(joints.name) == ["left_motor", "right_motor"]

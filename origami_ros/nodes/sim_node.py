@@ -76,6 +76,7 @@ from ..ros.messages import diagnostic_status, interface_values, joint_state_msg,
 from ..ros.messages import stamp, tf_message, tf_qos, transform_stamped
 from ..ros.node_main import spin_node
 from ..ros.packed import PlainMessage, packed_or_plain
+from ..ros.sender import Sender
 from ..sim import Simulation, run_episode
 from ..sim.controllers import controller_for
 from ..model.presets import PRESET_NAMES
@@ -287,6 +288,9 @@ class SimNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self.context.on_shutdown(self._stop.set)  # SIGINT: stop stepping and publishing at once
+        # the physics thread builds the state messages; this thread hands them to DDS
+        self._sender = Sender("sim_node publishing", lambda: self._stop.is_set() or not self.context.ok(),
+                              lambda text: self.get_logger().error(text))
         self._thread = threading.Thread(target=self._physics_loop, name="sim_node physics", daemon=True)
         self._thread.start()
         design = f", design {self._design}" if self._design else ""
@@ -514,10 +518,10 @@ class SimNode(Node):
             values = StateMessages.joint_values(sim) if joints else None
             frames = scene_frames(sim) if tf else []
         if joints:
-            self._joint_pub.publish(packed.joints.pack(t, values))
+            self._sender.send(self._joint_pub, packed.joints.pack(t, values))
         if tf:
-            self._tf_pub.publish(tf_message([transform_stamped(WORLD_FRAME, f.name, f.position, f.quaternion, t)
-                                             for f in frames]))
+            self._sender.send(self._tf_pub, tf_message([transform_stamped(WORLD_FRAME, f.name, f.position,
+                                                                          f.quaternion, t) for f in frames]))
 
     def _publish_flex(self) -> None:
         """flex_state, flex_markers, object_poses and object_markers, with one stamp."""
@@ -534,21 +538,21 @@ class SimNode(Node):
         if wanted[0]:
             # a non-finite vertex makes the cloud not dense, a field the packed layout holds fixed
             finite = bool(np.isfinite(vertices).all())
-            self._flex_pub.publish(packed.cloud.pack(t, vertices) if finite else
-                                   point_cloud_msg(vertices, t, WORLD_FRAME))
+            self._sender.send(self._flex_pub, packed.cloud.pack(t, vertices) if finite else
+                              point_cloud_msg(vertices, t, WORLD_FRAME))
         if wanted[1]:
-            self._marker_pub.publish(packed.panels.pack(t, triangles))
+            self._sender.send(self._marker_pub, packed.panels.pack(t, triangles))
         if wanted[2]:
-            self._pose_pub.publish(packed.poses.pack(t, objects))
+            self._sender.send(self._pose_pub, packed.poses.pack(t, objects))
         if wanted[3]:
-            self._object_marker_pub.publish(packed.object_markers.pack(t, objects))
+            self._sender.send(self._object_marker_pub, packed.object_markers.pack(t, objects))
 
     def _publish_clock(self) -> None:
         """/clock: the live sim time (back to 0 after a reset)."""
         with self.live.lock:
             t = self.live.sim.time
         if _wanted(self._clock_pub):
-            self._clock_pub.publish(self._clock_message.pack(t))
+            self._sender.send(self._clock_pub, self._clock_message.pack(t))
 
     def _publish_diagnostics(self) -> None:
         live = self.live
@@ -597,6 +601,7 @@ class SimNode(Node):
         self._wake.set()
         if self._thread.is_alive():
             self._thread.join(timeout=5.0)
+        self._sender.close()
         super().destroy_node()
 
 

@@ -13,13 +13,14 @@ from ..model.mjcf import BuiltModel, build_model
 from ..model.presets import resolve
 from ..model.settings import SimSettings
 from ..motors.dynamixel import (
-    IDEAL_MODEL, RAD_S_PER_VELOCITY_UNIT, ProfileSet, keyframe_goal_writes, model_named, pwm_duty,
+    IDEAL_MODEL, RAD_S_PER_VELOCITY_UNIT, ProfileSet, keyframe_goal_writes, model_named,
     rad_s_to_profile_velocity,
 )
 from ..pattern.errors import PatternError, Problem
 from ..pattern.panels import Panel
 from ..pattern.types import FOLD_CONTROL, CreasePattern
 from .creases import CreaseForces, crease_table
+from .kernels import deepest_contact, pwm_into
 from .profile import ProfileTrack
 
 
@@ -30,6 +31,8 @@ from .profile import ProfileTrack
 SETTLED_KINETIC_ENERGY_J = 1e-6
 SETTLED_HOLD_S = 0.05
 SETTLE_MAX_S = 1.0
+# A contact closer than this (m) counts as touching; MuJoCo reports contacts slightly before they close.
+TOUCHING_M = 1e-4
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,9 @@ class Simulation:
     MuJoCo actuator applies the DC motor's torque-speed line (``model.mjcf``).
     """
 
-    def __init__(self, built: BuiltModel):
+    def __init__(self, built: BuiltModel, *, settle: bool = True):
+        """settle: settle the start now if the task asks for a settled start (False: the caller may
+        call ``settle`` itself, e.g. to time it apart from the build)."""
         self.built = built
         self.pattern = built.pattern
         try:
@@ -109,20 +114,23 @@ class Simulation:
         self._dof_adr = np.array([self.model.jnt_dofadr[self.model.joint(c.joint).id] for c in controls], dtype=int)
         self._home = np.array([self.data.qpos[a] for a in self._qpos_adr])
         self.track = ProfileTrack.from_pattern(self.pattern)
+        self._fold_scheduled = FOLD_CONTROL in self.track.tracks
         self._init_motors()
         self._profile_start_s = 0.0     # sim s at which the profile's keyframe time 0 falls
         self.fold_target = 0.0          # fold fraction the creases' rest angles follow (0 flat, 1 folded)
         self._edge_rest = None
+        # the ground plane's height, m, and the farthest any contact is made, m (could_touch_ground)
+        self._ground_z = float(self.model.geom_pos[self.model.geom(names.GROUND).id, 2])
+        self._contact_margin = float(self.model.geom_margin.max(initial=0.0))
         # (nq,) pose that reset() starts from instead of the flat one (qpos0 is MuJoCo's reference
         # configuration, so moving it would move the reference, not the sheet)
         self.start_qpos: np.ndarray | None = None
         self.reset()
         table = crease_table(built)
-        scheduled = FOLD_CONTROL in self.track.tracks
         self.creases: CreaseForces | None = CreaseForces(built, self.model, self.data, table) \
-            if table.active or (scheduled and len(table.line)) else None
+            if table.active or (self._fold_scheduled and len(table.line)) else None
         self.settling: Settling | None = None
-        if self.pattern.task.settled_start:
+        if settle and self.pattern.task.settled_start:
             self.settle()
 
     @classmethod
@@ -206,10 +214,19 @@ class Simulation:
         self.reset()
         return settling
 
+    def could_touch_ground(self, geom: int) -> bool:
+        """False when geom ``geom`` is too high to be in contact with the ground now, from this step's
+        geometry: every point of it lies within its bounding radius of its centre, so it is at least
+        z - rbound above the horizontal ground plane, and MuJoCo makes no contact farther than the
+        largest geom margin, nor does a task count one farther than ``TOUCHING_M`` (the rare test that scans this step's contacts follows only then)."""
+        m, d = self.model, self.data
+        return bool(d.geom_xpos[geom, 2] - m.geom_rbound[geom] - self._ground_z
+                    < max(TOUCHING_M, self._contact_margin))
+
     def _objects_on_ground(self, ground: int, objects: np.ndarray) -> int:
         """How many of the ``objects`` (geom ids) touch the ``ground`` geom now."""
         n = self.data.ncon
-        if n == 0:
+        if n == 0 or not any(self.could_touch_ground(int(g)) for g in objects):
             return 0
         pairs = np.asarray(self.data.contact.geom[:n])
         touching = np.where(pairs[:, 0] == ground, pairs[:, 1], np.where(pairs[:, 1] == ground, pairs[:, 0], -1))
@@ -306,23 +323,26 @@ class Simulation:
     def _drive_motors(self) -> None:
         """The firmware's P controller for every Dynamixel: ctrl = PWM duty from desired and present angle."""
         if self._dxl.size:
-            desired = self.motor_profiles.positions(self.data.time)
-            self.data.ctrl[self._dxl_act] = pwm_duty(self._dxl_gain, desired, self.data.qpos[self._dxl_qpos])
+            pwm_into(self.data.ctrl, self._dxl_act, self._dxl_gain, self.motor_profiles.positions(self.data.time),
+                     self.data.qpos, self._dxl_qpos)
 
     def apply_profile(self) -> None:
         """Set the pattern's scripted targets and fold fraction for profile time
         ``time - profile_start_s`` (s); a Dynamixel gets each goal write whose keyframe time has come,
         stamped with that time."""
         if self.track:
-            at = self.time - self._profile_start_s
-            self.data.ctrl[self._direct_act] = self.track.targets_at(at, self._direct_names)
+            at = self.data.time - self._profile_start_s
+            if self._direct_names:
+                self.data.ctrl[self._direct_act] = self.track.targets_at(at, self._direct_names)
             writes = self._goal_writes
             # 1e-9 s: a keyframe time that the step count reaches only up to float round-off
             while self._next_write < len(writes) and writes[self._next_write][0] <= at + 1e-9:
                 t, j, goal, speed = writes[self._next_write]
                 self._write_goal(j, goal, speed, self._profile_start_s + t)
                 self._next_write += 1
-            self.fold_target = float(self.track.targets_at(at, (FOLD_CONTROL,))[0])
+            # without a fold schedule the fold fraction is 0 throughout (reset set it)
+            if self._fold_scheduled:
+                self.fold_target = float(self.track.targets_at(at, (FOLD_CONTROL,))[0])
 
     def step(self, n: int = 1, *, follow_profile: bool = False) -> None:
         """Advance ``n`` steps; ``follow_profile`` plays the profile first at each, else every
@@ -385,6 +405,10 @@ class Simulation:
                                  self.model.body(names.object_body(name)).id, vel, 0)
         return vel[3:]
 
+    def rest_edge_lengths(self) -> np.ndarray:
+        """(E,) every flex edge's length in the pose as built, m (what strains are measured against)."""
+        return np.array(self._edge_rest)
+
     def edge_strain(self) -> float:
         """Largest |l / l0 - 1| over all flex edges (dimensionless)."""
         if self._edge_rest is None or self._edge_rest.size == 0:
@@ -395,7 +419,7 @@ class Simulation:
         """Deepest contact penetration now, m (0 when nothing overlaps)."""
         if self.data.ncon == 0:
             return 0.0
-        return float(max(0.0, -float(np.min(self.data.contact.dist[: self.data.ncon]))))
+        return deepest_contact(self.data.efc_type, self.data.efc_pos)
 
     def energy(self) -> float:
         """Potential plus kinetic energy, J."""

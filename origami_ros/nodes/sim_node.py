@@ -325,8 +325,8 @@ class SimNode(Node):
                 self._wake.clear()
             elif taken == 0:
                 time.sleep(min(0.002, self.live.dt / rtf if rtf > 0 else 0.002, next_publish))
-            else:
-                time.sleep(0)  # let services have the GIL between chunks
+            # else straight on: the other threads (publishing, services) take the interpreter lock
+            # while mj_step runs without it, rather than in a handover here
 
     def _on_divergence(self, text: str) -> None:
         """LiveSimulation's divergence policy has run (reset and paused): log and report it."""

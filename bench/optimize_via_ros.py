@@ -5,6 +5,9 @@
 In-process evaluates each generation on ``--workers`` processes (``origami optimize --workers N``);
 via ROS on as many evaluation-only sim nodes (``origami optimize --via-ros --sim-nodes N``), started
 once before the first repeat and ready (their start is not timed: a lab's sim nodes run already).
+The in-process side runs in a process of its own without ROS (forking workers from a process with
+DDS threads can deadlock them). Both sides are warm: that process has evaluated a design before the
+pool's workers fork from it (imports, compiled kernels), and each sim node has run an episode.
 The two alternate, ``--repeats`` times, each a fresh run in a fresh folder; the figures are medians,
 the ratio the median of each repeat's own ratio. Goal: via ROS at least 0.95 of in-process.
 """
@@ -16,6 +19,7 @@ import json
 import os
 import resource
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -25,6 +29,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
 
+WARM_DESIGN = (130.0, 0.11)     # theta deg, l m: evaluated before the timed runs
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
@@ -56,6 +61,42 @@ def _runs(values: list[float]) -> str:
     return ", ".join(f"{v:.2f}" for v in values)
 
 
+def serve_in_process(workers: int, settings: dict) -> None:
+    """The in-process side, in a process with no ROS in it (forking workers from a process that
+    runs DDS threads can deadlock them): warm, then one run per line of stdin (a folder), each
+    answered with a JSON line of its wall time, CPU s (this process and its ended workers) and
+    candidates."""
+    from origami_ros.optimize.objective import CatapultObjective
+    from origami_ros.optimize.runs import run_optimize
+
+    CatapultObjective()(WARM_DESIGN)   # imports and compiled kernels, inherited by the forked workers
+    print("ready", flush=True)
+    for line in sys.stdin:
+        cpu = own_cpu_s() + children_cpu_s()
+        result = run_optimize(Path(line.strip()), workers=workers, **settings)
+        print(json.dumps({"wall": result.wall_time_s, "cpu": own_cpu_s() + children_cpu_s() - cpu,
+                          "candidates": candidates(result.json_path)}), flush=True)
+
+
+class InProcess:
+    """The in-process side's process (``serve_in_process``), asked one run at a time."""
+
+    def __init__(self, args: argparse.Namespace):
+        command = [sys.executable, __file__, "--serve-in-process", "--workers", str(args.workers),
+                   "--generations", str(args.generations), "--popsize", str(args.popsize), "--seed", str(args.seed)]
+        self.proc = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self.proc.stdout.readline().strip() == "ready"
+
+    def run(self, folder: Path) -> dict:
+        self.proc.stdin.write(f"{folder}\n")
+        self.proc.stdin.flush()
+        return json.loads(self.proc.stdout.readline())
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(60)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -63,7 +104,12 @@ def main() -> int:
     parser.add_argument("--popsize", type=int, default=6)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--serve-in-process", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    settings = dict(runs=1, generations=args.generations, popsize=args.popsize, seed=args.seed, progress=False)
+    if args.serve_in_process:
+        serve_in_process(args.workers, settings)
+        return 0
     import rclpy
 
     from origami_ros.nodes.bringup import stop_process_groups
@@ -71,25 +117,28 @@ def main() -> int:
     from origami_ros.nodes.optimizer_node import OptimizerConfig, OptimizerNode, spinning
     from origami_ros.optimize.runs import run_optimize
 
-    settings = dict(runs=1, generations=args.generations, popsize=args.popsize, seed=args.seed, progress=False)
     local_s, ros_s, local_cpu, ros_cpu, same = [], [], [], [], []
+    in_process = InProcess(args)
     namespaces, procs = start_sim_nodes(args.workers, "default")
     rclpy.init()
     node = OptimizerNode(OptimizerConfig(namespaces=tuple(namespaces)))
     try:
         with tempfile.TemporaryDirectory() as tmp, spinning(node, SIM_WAIT_S):
+            # steady state on both sides: each sim node has run an episode (the in-process side is warm)
+            list(node.remote_map().evaluations([WARM_DESIGN] * args.workers, "default"))
             for i in range(args.repeats):
-                cpu = own_cpu_s() + children_cpu_s()
-                local = run_optimize(Path(tmp) / f"local{i}", workers=args.workers, **settings)
-                local_cpu.append(own_cpu_s() + children_cpu_s() - cpu)
+                local = in_process.run(Path(tmp) / f"local{i}")
                 cpu = own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs)
                 remote = run_optimize(Path(tmp) / f"ros{i}", map_fn=node.remote_map(), **settings)
                 ros_cpu.append(own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs) - cpu)
-                local_s.append(local.wall_time_s)
+                local_s.append(local["wall"])
+                local_cpu.append(local["cpu"])
                 ros_s.append(remote.wall_time_s)
-                same.append(candidates(local.json_path) == candidates(remote.json_path))
-                n = len(candidates(local.json_path))
+                theirs = [tuple(c) for c in local["candidates"]]
+                same.append(theirs == candidates(remote.json_path))
+                n = len(theirs)
     finally:
+        in_process.close()
         node.destroy_node()
         rclpy.try_shutdown()
         stop_process_groups(procs)

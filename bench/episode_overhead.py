@@ -8,10 +8,11 @@ measured on the same steps in the same run:
 - MuJoCo's share of it: the time inside ``mj_step`` in that loop, on the same states: what the
   model would cost if its crease forces and motors ran inside MuJoCo.
 
-Goal: the episode within 1.15 x the physics floor. Each design is timed episode first, then its
-two floors, so load from other work on the machine falls on all three alike.
+Goal: the episode within 1.15 x the physics floor. Times are this process's CPU time
+(``time.process_time``), so other work on the machine does not count; each design is timed
+episode first, then its floors, ``--repeats`` times, and the fastest of each is kept.
 
-    MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0]
+    MUJOCO_GL=egl .venv/bin/python bench/episode_overhead.py [--designs 40] [--seed 0] [--png docs/img/episode_overhead.png]
 """
 
 from __future__ import annotations
@@ -39,28 +40,32 @@ from origami_ros.sim.controllers import controller_for  # noqa: E402
 GOAL = 1.15
 
 
+CLOCK = time.process_time
+
+
 def timed_episode(make_pattern, until_decided: bool) -> tuple[float, float, int, int, Simulation]:
-    """(episode wall s, of which building s, settling steps, episode steps, the Simulation)."""
-    start = time.perf_counter()
+    """(episode CPU s, of which building s, settling steps, episode steps, the Simulation)."""
+    start = CLOCK()
     pattern = make_pattern()
     built = build_model(pattern)
     sim = Simulation(built, settle=False)
-    build_s = time.perf_counter() - start
+    build_s = CLOCK() - start
     if pattern.task.settled_start:
         sim.settle()
     report = run_episode(sim, until_decided=until_decided, controller=controller_for(pattern))
-    wall = time.perf_counter() - start
+    wall = CLOCK() - start
     settle_steps = 0 if sim.settling is None else int(round(sim.settling.seconds / sim.model.opt.timestep))
     return wall, build_s, settle_steps, report.steps, sim
 
 
-def floors(sim: Simulation, steps: int) -> tuple[float, float]:
-    """(wall s of ``steps`` bare physics steps from the start pose, of which inside mj_step s)."""
+def floor_loop(sim: Simulation, steps: int, time_mj_step: bool) -> float:
+    """CPU s of ``steps`` bare physics steps from the start pose; with time_mj_step, only the time
+    inside mj_step (the clock read around each call then lands outside what is summed)."""
     sim.reset()
     controller = controller_for(sim.pattern)
+    m, d = sim.model, sim.data
     inside = 0.0
-    clock = time.perf_counter
-    start = clock()
+    start = CLOCK()
     for _ in range(steps):
         sim.apply_profile()
         if controller is not None:
@@ -68,36 +73,78 @@ def floors(sim: Simulation, steps: int) -> tuple[float, float]:
         sim._drive_motors()
         if sim.creases is not None:
             sim.creases.apply(sim.fold_target)
-        before = clock()
-        mujoco.mj_step(sim.model, sim.data)
-        inside += clock() - before
-    return clock() - start, inside
+        if time_mj_step:
+            before = CLOCK()
+            mujoco.mj_step(m, d)
+            inside += CLOCK() - before
+        else:
+            mujoco.mj_step(m, d)
+    return inside if time_mj_step else CLOCK() - start
 
 
-def measure(make_pattern, until_decided: bool) -> dict:
-    wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
-    total = settle_steps + steps
-    physics, inside = floors(sim, total)
+def floors(sim: Simulation, steps: int) -> tuple[float, float]:
+    """(CPU s of the bare physics loop, of which inside mj_step s)."""
+    return floor_loop(sim, steps, False), floor_loop(sim, steps, True)
+
+
+def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
+    """The fastest of ``repeats`` interleaved timings of the episode and of its floors."""
+    runs = []
+    for _ in range(repeats):
+        wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
+        total = settle_steps + steps
+        physics, inside = floors(sim, total)
+        runs.append((wall, build, physics, inside))
+    wall, build, physics, inside = (min(column) for column in zip(*runs))
     return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside}
 
 
+def ratios(runs: list[dict]) -> tuple[float, float, float]:
+    """(episode over the physics floor, the same without the build, the floor over mj_step alone)."""
+    wall, physics = sum(r["wall"] for r in runs), sum(r["physics"] for r in runs)
+    build, mujoco_s = sum(r["build"] for r in runs), sum(r["mujoco"] for r in runs)
+    return wall / physics, (wall - build) / physics, physics / mujoco_s
+
+
+def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
+    """Bars per scene: the episode over its physics floor with and without the build, and the goal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [label for label, _ in rows]
+    y = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 1.4))
+    ax.barh(y + 0.2, [r[0] for _, r in rows], 0.4, label="episode / physics floor (build included)")
+    ax.barh(y - 0.2, [r[1] for _, r in rows], 0.4, label="episode / physics floor (build left out)")
+    ax.axvline(GOAL, color="red", lw=1, label=f"goal {GOAL} x")
+    ax.axvline(1.0, color="black", lw=0.8)
+    ax.set_yticks(y, labels)
+    ax.invert_yaxis()
+    ax.set_xlabel("CPU time over the bare physics loop of the same steps")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    print(f"wrote {path}")
+
+
 def row(label: str, runs: list[dict]) -> str:
-    wall = sum(r["wall"] for r in runs)
-    physics = sum(r["physics"] for r in runs)
-    mujoco_s = sum(r["mujoco"] for r in runs)
-    build = sum(r["build"] for r in runs)
+    wall, build = sum(r["wall"] for r in runs), sum(r["build"] for r in runs)
+    physics, mujoco_s = sum(r["physics"] for r in runs), sum(r["mujoco"] for r in runs)
     steps = sum(r["steps"] for r in runs)
-    ratio = wall / physics
+    ratio, no_build, physics_over_mujoco = ratios(runs)
     return (f"{label:<22} {len(runs):>4} {steps:>8} {1e3 * wall / len(runs):>9.1f} {100 * build / wall:>7.1f} "
-            f"{ratio:>9.3f} {(wall - build) / physics:>9.3f} {wall / mujoco_s:>9.3f} {physics / mujoco_s:>9.3f} "
-            f"{1e6 * physics / steps:>8.1f}  "
-            f"{'goal met' if ratio <= GOAL else 'goal missed'}")
+            f"{ratio:>9.3f} {no_build:>9.3f} {wall / mujoco_s:>9.3f} {physics_over_mujoco:>9.3f} "
+            f"{1e6 * physics / steps:>8.1f}  {'goal met' if ratio <= GOAL else 'goal missed'}")
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=40, help="random catapult designs (default 40)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3, help="timings of each, the fastest kept (default 3)")
+    parser.add_argument("--png", help="also plot the ratios into this PNG")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cpus visible, load average {os.getloadavg()[0]:.2f}; goal: episode <= {GOAL} x the "
           "physics floor\n")
@@ -107,17 +154,22 @@ def main() -> int:
     rng = np.random.default_rng(args.seed)
     (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
     designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
-    measure(lambda: catapult(*designs[0]), True)  # compiled kernels loaded, caches warm
-    runs = [measure(lambda d=d: catapult(*d), True) for d in designs]
+    measure(lambda: catapult(*designs[0]), True, 1)  # compiled kernels loaded, caches warm
+    runs = [measure(lambda d=d: catapult(*d), True, args.repeats) for d in designs]
     print(row(f"catapult x {args.designs}", runs), flush=True)
+    plotted = [(f"catapult x {args.designs}", ratios(runs))]
     for path in sorted(patterns_dir().glob("*.yaml")):
         pattern = load_pattern(path)
         until = pattern.task.kind == "throw"
-        print(row(path.stem, [measure(lambda p=pattern: p, until) for _ in range(3)]), flush=True)
+        runs = [measure(lambda p=pattern: p, until, args.repeats)]
+        print(row(path.stem, runs), flush=True)
+        plotted.append((path.stem, ratios(runs)))
     print("\n/physics: the episode (build included) over the bare physics loop of the same steps; no build: the "
           "same without the build;\n/mj_step: the episode over the time inside mj_step; phys/mj: the physics floor "
           "over it (the crease forces, motors and profile on top of MuJoCo's step);\nus/step: the physics floor "
           "per step; build%: the episode's share spent making the pattern and compiling the model")
+    if args.png:
+        plot(args.png, plotted)
     return 0
 
 

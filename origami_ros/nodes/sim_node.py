@@ -1,8 +1,10 @@
 """sim_node: one origami mechanism simulated in MuJoCo, on the ROS 2 graph.
 
 Physics runs in its own thread, paced to the wall clock by ``real_time_factor`` (0: as fast as it
-can), and that thread also publishes the state topics at their wall-clock rates (an executor timer
-costs about ten times what a publish does). Pacing, commands, profiles, pause and step and the
+can), and that thread also builds the state topics at their wall-clock rates (an executor timer
+costs about ten times what a publish does), ending each chunk of steps when the next one is due: as
+packed CDR (``ros.packed``: built once per model, then only numbers and stamps change), only for
+topics someone subscribes to, handed to DDS by a publishing thread (``ros.sender``). Pacing, commands, profiles, pause and step and the
 divergence policy are ``origami_ros.sim.live.LiveSimulation``; this node maps its publishers,
 services and parameters onto it:
 

@@ -3,9 +3,11 @@ another, over DDS discovery across a veth pair, with the in-process results for 
 
 The test makes the two "hosts" itself (root and ``ip netns`` needed, else it is skipped) and
 removes them after, failure or not: namespaces A and B, a veth pair between them with TEST-NET-1
-addresses (192.0.2.1/24 in A, 192.0.2.2/24 in B), loopback up, and a multicast route on the veth,
-so that ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` discovery reaches the other namespace and nothing
-else: each namespace has only its loopback and its end of the pair. Every wait is bounded.
+addresses (192.0.2.1/24 in A, 192.0.2.2/24 in B), loopback up, and a multicast route on the veth
+(Fast DDS sends its multicast on each interface by itself; a DDS that goes by the routing table
+needs the route). ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` discovery then reaches the other
+namespace and nothing else: each namespace has only its loopback and its end of the pair, and with
+the pair down the run finds no sim node. Every wait is bounded.
 """
 
 from __future__ import annotations

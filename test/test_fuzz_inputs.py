@@ -149,8 +149,11 @@ def nudged(data: st.DataObject, value: Any) -> Any:
     """A number moved a little or a lot: keeps the file valid in type, degenerate in geometry."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return value
-    return data.draw(st.sampled_from([0, value * 2, -value, value + 1e-12, value * 1e-9, value + 0.05]),
-                     label="nudge")
+    try:
+        moves = [0, value * 2, -value, value + 1e-12, value * 1e-9, value + 0.05]
+    except OverflowError:  # an integer an earlier mutation made too large for a float: integer moves only
+        moves = [0, value * 2, -value, value + 1]
+    return data.draw(st.sampled_from(moves), label="nudge")
 
 
 def mutate(data: st.DataObject, doc: Any, rounds: int = 3) -> Any:

@@ -122,6 +122,7 @@ class FlightShortcut:
         pair_margin = max(float(m.geom_margin[self.geom]), float(m.geom_margin[ground]))
         self._low = float(m.geom_pos[ground, 2]) + self.radius + min(TOUCHING_M, pair_margin)
         self._balls = self._reach_balls(max_strain, margin, ground)
+        self._ball_rows = [tuple(float(v) for v in row) for row in self._balls]
 
     def _refusal(self, object_name: str) -> str:
         """Why the scene does not allow the closed form ('' when it does)."""
@@ -228,9 +229,10 @@ class FlightShortcut:
 
     # --- the hand-over ------------------------------------------------------------------------
     def _inside_a_ball(self, x: np.ndarray) -> bool:
-        """Whether centre ``x`` (3,) is inside a reach ball now (the path would start there)."""
-        balls = self._balls
-        return bool(len(balls)) and bool(np.any(((balls[:, :3] - x) ** 2).sum(axis=1) <= balls[:, 3] ** 2))
+        """Whether centre ``x`` (3,) is inside a reach ball now (the path would start there); in plain
+        floats, since a thrown sphere spends most of its flight inside one and this runs every check."""
+        x0, x1, x2 = float(x[0]), float(x[1]), float(x[2])
+        return any((x0 - a) ** 2 + (x1 - b) ** 2 + (x2 - c) ** 2 <= r * r for a, b, c, r in self._ball_rows)
 
     def touching_anything(self) -> bool:
         """Whether any contact MuJoCo made this step involves the object (at any distance)."""
@@ -247,9 +249,10 @@ class FlightShortcut:
         if not self.eligible or steps_left <= 0:
             return None
         m, d = self.sim.model, self.sim.data
-        x0 = np.array(d.qpos[self._qpos:self._qpos + 3])
+        x0 = d.qpos[self._qpos:self._qpos + 3]
         if self._inside_a_ball(x0) or self.touching_anything():
             return None
+        x0 = np.array(x0)
         v0 = np.array(d.qvel[self._dof:self._dof + 3])
         landing_step, path, clear = _path(x0, v0, np.array(m.opt.gravity), float(m.opt.timestep), int(steps_left),
                                           self._low, self._balls)

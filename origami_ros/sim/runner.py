@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time as wallclock
+import time
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -13,6 +13,8 @@ from .flight import CHECK_EVERY_STEPS, Flight, FlightShortcut
 from .guard import Divergence, GuardLimits, StabilityGuard
 from .simulation import Settling, Simulation
 from .tasks import EpisodeTask, ThrowTask, task_for
+
+_clock = time.perf_counter  # the wall clock a run's speed is measured with
 
 
 @dataclass(frozen=True)
@@ -119,18 +121,18 @@ class Episode:
         if self.divergence is not None:
             return False
         sim = self.sim
-        start = wallclock.perf_counter()
+        start = _clock()
         if self.follow_profile:
             sim.apply_profile()
         if self.controller is not None:
             self.controller(sim)
         sim.step()
         index = self.steps
-        self.steps += 1
-        self.divergence = self.guard.check(index)
-        if self.divergence is None:
+        self.steps = index + 1
+        guard = self.guard
+        divergence = self.divergence = guard.check(index)
+        if divergence is None:
             self.task.update()
-            guard = self.guard
             if guard.last_strain > self.max_strain:
                 self.max_strain = guard.last_strain
             if guard.last_penetration > self.max_penetration:
@@ -140,8 +142,8 @@ class Episode:
                     rows.append((sim.time, *sim.object_position(name)))
             if self._shortcut is not None and index % CHECK_EVERY_STEPS == 0:
                 self._hand_over_flight()
-        self.wall_time_s += wallclock.perf_counter() - start
-        return self.divergence is None
+        self.wall_time_s += _clock() - start
+        return divergence is None
 
     def _hand_over_flight(self) -> None:
         """Give the thrown object's flight to the closed form if it is launched, not yet down, and

@@ -198,14 +198,15 @@ class Simulation:
         grounded_at_start = self._objects_on_ground(ground, objects)
         # the lowest any object is (its centre less its reach of the ground); only below 0 can one
         # touch the ground, and only then are this step's contacts scanned
-        reach = np.array([self.ground_reach_z(int(g)) for g in objects])
+        near = [(int(g), self.ground_reach_z(int(g))) for g in objects]
         centres, energy, step = self.data.geom_xpos, self.data.energy, self.step
         quiet, steps, fell = 0, 0, False
         while steps * step_s < max_seconds and quiet < hold_steps:
             step()
             steps += 1
             quiet = quiet + 1 if energy[1] < SETTLED_KINETIC_ENERGY_J else 0
-            if len(objects) and (centres[objects, 2] < reach).any() \
+            # scalar reads: this loop runs up to 2000 times per design, beside a 40 us step
+            if any(centres[g, 2] < top for g, top in near) \
                     and self._objects_on_ground(ground, objects) > grounded_at_start:
                 quiet, fell = 0, True
                 break

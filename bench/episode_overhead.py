@@ -115,7 +115,7 @@ def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
 
     labels = [label for label, _ in rows]
     y = np.arange(len(rows))
-    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 1.4))
+    fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 2.0))
     ax.barh(y + 0.2, [r[0] for _, r in rows], 0.4, label="episode / physics floor (build included)")
     ax.barh(y - 0.2, [r[1] for _, r in rows], 0.4, label="episode / physics floor (build left out)")
     ax.axvline(GOAL, color="red", lw=1, label=f"goal {GOAL} x")
@@ -123,7 +123,7 @@ def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
     ax.set_yticks(y, labels)
     ax.invert_yaxis()
     ax.set_xlabel("CPU time over the bare physics loop of the same steps")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"wrote {path}")

@@ -62,6 +62,16 @@ def test_a_hidden_offset_is_recovered_within_its_spread_and_a_parameter_without_
     data = yaml.safe_load((tmp_path / "calibrated.yaml").read_text())
     assert data["refused"] == ["horn_mass_kg"] and data["material"]["preset"] == "petg_prototype"
     assert load_physics(tmp_path / "calibrated.yaml")["tape_offset_m"] == pytest.approx(offset.value)
+    # a pattern names the file and takes its material and creases
+    from origami_ros.pattern import pattern_from_dict
+    from origami_ros.resources import patterns_dir
+
+    catapult = yaml.safe_load((patterns_dir() / "catapult.yaml").read_text())
+    catapult["material"] = {"calibrated": "calibrated.yaml"}
+    catapult.pop("creases", None)
+    named = pattern_from_dict(catapult, str(tmp_path / "catapult.yaml"))
+    assert named.material.young == data["material"]["young"]
+    assert named.creases.stiffness == data["creases"]["stiffness"]
 
 
 def test_noise_is_the_pooled_spread_of_the_throws_and_chi_square_weighs_by_throws():

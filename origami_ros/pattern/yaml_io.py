@@ -54,7 +54,7 @@ _LINE_KEYS = {"from", "to", "kind", "assignment", "stiffness", "damping", "rest_
 _CREASE_KEYS = {"stiffness", "damping", "rest_angle_deg", "elastic_limit_deg"}
 _PANEL_KEYS = {"name", "seed", "key_points"}
 _MATERIAL_KEYS = {"areal_density", "young", "poisson", "thickness", "loss_factor"}
-_MATERIAL_INPUT_KEYS = _MATERIAL_KEYS | {"preset"}
+_MATERIAL_INPUT_KEYS = _MATERIAL_KEYS | {"preset", "calibrated"}
 _ACTUATOR_KEYS = {"name", "key_point", "axis", "range", "kp", "kv", "force_limit"}
 _MOTOR_KEYS = {"name", "pivot", "axis", "carries", "range_deg", "kp", "kv", "horn_mass", "armature",
                "force_limit", "model", "profile_velocity_deg_s", "profile_acceleration_deg_s2"}
@@ -276,6 +276,15 @@ def pattern_from_dict(data: Any, source: str | None = None, *, check: bool = Tru
     r.about_nothing()
 
     mat = r.mapping(top.get("material", {}), "material", _MATERIAL_INPUT_KEYS)
+    crease_section = top.get("creases", {})
+    if "calibrated" in mat:
+        # a calibrated file (origami calibrate) gives the material and creases sections; the
+        # pattern's own keys still win
+        mat = dict(mat)
+        calibrated = _calibrated_sections(r, mat.pop("calibrated"), source)
+        if calibrated is not None and isinstance(crease_section, dict):
+            mat = {**calibrated[0], **mat}
+            crease_section = {**calibrated[1], **crease_section}
     base_material, base_creases = Material(), CreaseDefaults()
     if "preset" in mat:
         from .materials import PRESETS
@@ -294,7 +303,7 @@ def pattern_from_dict(data: Any, source: str | None = None, *, check: bool = Tru
         loss_factor=r.number(mat.get("loss_factor"), "material.loss_factor", non_negative=True,
                              default=base_material.loss_factor),
     )
-    cr = r.mapping(top.get("creases", {}), "creases", _CREASE_KEYS)
+    cr = r.mapping(crease_section, "creases", _CREASE_KEYS)
     creases = CreaseDefaults(
         stiffness=r.number(cr.get("stiffness"), "creases.stiffness", non_negative=True,
                            default=base_creases.stiffness),
@@ -605,6 +614,44 @@ def _yaml_problem(error: yaml.YAMLError, text: str, source: str | None) -> Patte
     where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "file"
     what = " ".join(str(getattr(error, "problem", None) or error).split())
     return PatternError(Problem(where, f"not valid YAML: {what}"), source)
+
+
+# a calibrated file is a few hundred bytes; anything far larger is not one
+MAX_CALIBRATED_BYTES = 1 << 16
+
+
+def _calibrated_sections(r: "_Reader", value: Any, source: str | None) -> tuple[dict, dict] | None:
+    """The ``material`` and ``creases`` sections of the calibrated file ``value`` names (a path,
+    relative to the pattern file's folder when the pattern came from a file), or None after a
+    one-line problem at ``material.calibrated``."""
+    where = "material.calibrated"
+    if not isinstance(value, str) or not value.strip():
+        r.fail(where, f"expected the path of a calibrated file (origami calibrate's calibrated.yaml), got {value!r}")
+        return None
+    path = Path(value).expanduser()
+    if not path.is_absolute() and source:
+        path = Path(source).parent / path
+    try:
+        with open(path, "rb") as handle:
+            text = handle.read(MAX_CALIBRATED_BYTES + 1)
+        if len(text) > MAX_CALIBRATED_BYTES:
+            r.fail(where, f"{path} is larger than a calibrated file ({MAX_CALIBRATED_BYTES} bytes)")
+            return None
+        data = yaml.safe_load(text.decode("utf-8"))
+    except OSError as error:
+        r.fail(where, f"cannot read {path}: {error.strerror or type(error).__name__}")
+        return None
+    except (UnicodeDecodeError, yaml.YAMLError):  # its text is not echoed: the path could name any file
+        r.fail(where, f"cannot read {path}: not a YAML file")
+        return None
+    sections = (data.get("material"), data.get("creases")) if isinstance(data, dict) else (None, None)
+    if not all(isinstance(section, dict) for section in sections):
+        r.fail(where, f"{path} has no `material` and `creases` sections (write it with origami calibrate)")
+        return None
+    if "calibrated" in sections[0]:
+        r.fail(where, f"{path} names another calibrated file; a calibrated file holds its values")
+        return None
+    return sections  # type: ignore[return-value]
 
 
 def load_pattern(path: str | Path, *, check: bool = True) -> CreasePattern:

@@ -78,9 +78,19 @@ def test_3d_view_plays_pauses_steps_and_orbits(editor):
     page.click("#run-play")
     assert page.get_attribute("body", "data-playing") == "0"
     page.wait_for_function("!window.view3d.dirty")  # the frame shown at the pause has been drawn
-    paused = pixels(page)
+    # the page may still lay itself out once after the pause (a button's text changes); the view must
+    # then stay as it is
+    paused, paused_at = pixels(page), page.evaluate("window.view3d.index")
+    assert paused_at < page.evaluate("window.view3d.frames.length") - 1, "the replay ended before the pause"
+    for _ in range(10):
+        page.wait_for_timeout(200)
+        again = pixels(page)
+        if again == paused:
+            break
+        paused = again
     page.wait_for_timeout(400)
-    assert pixels(page) == paused
+    assert pixels(page) == paused, "the 3D view kept changing after the pause"
+    assert page.evaluate("window.view3d.index") == paused_at, "the run went on playing after the pause"
     # scrubbing shows the frame asked for, and a step the next one
     def scrub(index: int) -> None:
         page.eval_on_selector("#run-scrub", f"(s) => {{ s.value = {index}; s.dispatchEvent(new Event('input')); }}")

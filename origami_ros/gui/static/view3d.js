@@ -143,6 +143,9 @@ function setPlaying(on) {
   if (v3.playing && v3.index >= v3.frames.length - 1 && v3.done) v3.index = 0;
   v3.playFrom = v3.index; v3.playStart = performance.now();
   $("run-play").textContent = v3.playing ? "Pause" : "Play";
+  // the frame-rate read-out goes at once, not at the next second's tick: a later change of the
+  // text could reflow the page, resize the canvas and redraw a paused view
+  if (!v3.playing) $("run-fps").textContent = "";
   document.body.dataset.playing = v3.playing ? "1" : "0";
 }
 

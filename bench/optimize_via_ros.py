@@ -19,7 +19,6 @@ import json
 import os
 import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -32,6 +31,9 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 200))
 WARM_DESIGN = (130.0, 0.11)     # theta deg, l m: evaluated before the timed runs
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))
+
+from timing import ChildServer  # noqa: E402  (bench/timing.py beside this script)
 
 
 def candidates(path: Path) -> list:
@@ -78,23 +80,11 @@ def serve_in_process(workers: int, settings: dict) -> None:
                           "candidates": candidates(result.json_path)}), flush=True)
 
 
-class InProcess:
-    """The in-process side's process (``serve_in_process``), asked one run at a time."""
-
-    def __init__(self, args: argparse.Namespace):
-        command = [sys.executable, __file__, "--serve-in-process", "--workers", str(args.workers),
-                   "--generations", str(args.generations), "--popsize", str(args.popsize), "--seed", str(args.seed)]
-        self.proc = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-        assert self.proc.stdout.readline().strip() == "ready"
-
-    def run(self, folder: Path) -> dict:
-        self.proc.stdin.write(f"{folder}\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait(60)
+def in_process_server(args: argparse.Namespace) -> ChildServer:
+    """The in-process side's process (``serve_in_process``), asked one run (a result folder) at a time."""
+    return ChildServer([sys.executable, __file__, "--serve-in-process", "--workers", str(args.workers),
+                        "--generations", str(args.generations), "--popsize", str(args.popsize), "--seed",
+                        str(args.seed)])
 
 
 def main() -> int:
@@ -118,7 +108,7 @@ def main() -> int:
     from origami_ros.optimize.runs import run_optimize
 
     local_s, ros_s, local_cpu, ros_cpu, same = [], [], [], [], []
-    in_process = InProcess(args)
+    in_process = in_process_server(args)
     namespaces, procs = start_sim_nodes(args.workers, "default")
     rclpy.init()
     node = OptimizerNode(OptimizerConfig(namespaces=tuple(namespaces)))
@@ -127,7 +117,7 @@ def main() -> int:
             # steady state on both sides: each sim node has run an episode (the in-process side is warm)
             list(node.remote_map().evaluations([WARM_DESIGN] * args.workers, "default"))
             for i in range(args.repeats):
-                local = in_process.run(Path(tmp) / f"local{i}")
+                local = in_process.ask(str(Path(tmp) / f"local{i}"))
                 cpu = own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs)
                 remote = run_optimize(Path(tmp) / f"ros{i}", map_fn=node.remote_map(), **settings)
                 ros_cpu.append(own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs) - cpu)

@@ -23,7 +23,6 @@ import json
 import os
 import signal
 import statistics
-import subprocess
 import sys
 import tempfile
 import threading
@@ -33,8 +32,10 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "test"))
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "bench"))
 
 from ros_harness import NodeProcess, domain_for_this_run, wait_for  # noqa: E402
+from timing import ChildServer  # noqa: E402  (bench/timing.py beside this script)
 
 WARM_S = 0.5      # wall s each loop runs before it is measured (the node: after its reset and resume)
 TOPICS = ("joint_states", "flex_state", "flex_markers", "object_poses", "object_markers", "/clock", "/diagnostics")
@@ -76,22 +77,9 @@ def serve_baselines() -> None:
                           "cpu": (time.process_time() - cpu) / simulated}), flush=True)
 
 
-class Baselines:
-    """The baseline loops' process (``serve_baselines``), asked one loop at a time."""
-
-    def __init__(self):
-        self.proc = subprocess.Popen([sys.executable, __file__, "--serve-baselines"], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True, env=dict(os.environ, MUJOCO_GL="egl"))
-        assert self.proc.stdout.readline().strip() == "ready"
-
-    def run(self, loop: str, seconds: float) -> dict:
-        self.proc.stdin.write(f"{loop} {seconds}\n")
-        self.proc.stdin.flush()
-        return json.loads(self.proc.stdout.readline())
-
-    def close(self) -> None:
-        self.proc.stdin.close()
-        self.proc.wait(30)
+def baselines_server() -> ChildServer:
+    """The baseline loops' process (``serve_baselines``), asked one loop ("bare" or "live" and seconds) at a time."""
+    return ChildServer([sys.executable, __file__, "--serve-baselines"], env=dict(os.environ, MUJOCO_GL="egl"))
 
 
 def process_cpu_s(pid: int) -> float:
@@ -187,7 +175,7 @@ def main() -> int:
     node = NodeProcess("origami_ros.nodes.sim_node",
                        ["--ros-args", "-p", "pattern:=catapult", "-p", "real_time_factor:=0"], domain, log)
     probe = Probe(domain)
-    baselines = Baselines()
+    baselines = baselines_server()
     rows: list[dict] = []
     try:
         wait_for(lambda: probe.joint_time is not None, 60.0, what="joint_states")
@@ -197,7 +185,7 @@ def main() -> int:
             probe.call(Trigger, "reset", Trigger.Request())
             os.killpg(node.proc.pid, signal.SIGSTOP)      # nothing of this bench runs beside the baselines
             try:
-                bare, live = baselines.run("bare", args.seconds), baselines.run("live", args.seconds)
+                bare, live = baselines.ask(f"bare {args.seconds}"), baselines.ask(f"live {args.seconds}")
             finally:
                 os.killpg(node.proc.pid, signal.SIGCONT)
             probe.call(SetBool, "set_pause", SetBool.Request(data=False))
@@ -213,7 +201,7 @@ def main() -> int:
                 reply = json.loads(probe.call(Trigger, "evaluate", Trigger.Request()).message)
                 round_trips.append((time.perf_counter() - start, reply["wall_time_s"]))
     finally:
-        baselines.close()
+        baselines.close(30)
         probe.close()
         node.stop()
     column = {k: [r[k] for r in rows] for k in ("bare", "live", "node")}

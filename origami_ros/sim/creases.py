@@ -195,7 +195,6 @@ class CreaseForces:
         self.dampers = self.table.damping * self.table.length
         # a staged fold (fold_order) runs the fold control through its lines one stage after another
         self.stages: FoldStages | None = None
-        self._velocity = np.zeros((len(self.body_ids), 3))
         # the vertices on other joints: each one's tree (its subtree_com) and the last dof of its first
         # movable ancestor, where MuJoCo's Jacobian walk starts
         self._general = np.array(self._general, dtype=np.int64)
@@ -349,17 +348,6 @@ class CreaseForces:
         f = shares(fold_fraction)."""
         target = self.table.target
         return np.where(np.isnan(target), self.rest, self.rest + self.shares(fold_fraction) * (target - self.rest))
-
-    def vertex_velocities(self) -> np.ndarray:
-        """(V, 3) vertex velocities, m/s."""
-        vel = self._velocity
-        dofs = self._slide_dofs
-        vel[:] = np.where(dofs >= 0, self.data.qvel[np.maximum(dofs, 0)], 0.0)
-        out = np.zeros(6)
-        for v in self._general:
-            mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, int(self.body_ids[v]), out, 0)
-            vel[v] = out[3:]
-        return vel
 
     def apply(self, fold_fraction: float = 0.0) -> None:
         """Write the crease forces into qfrc_applied (replacing what was there)."""

@@ -242,9 +242,8 @@ class FlightShortcut:
             return False
         return bool(np.any(d.contact.geom1[:n] == self.geom) or np.any(d.contact.geom2[:n] == self.geom))
 
-    def try_hand_over(self, steps_left: int) -> tuple[Flight, np.ndarray] | None:
-        """The flight from the present state if nothing can reach the object along it, with its
-        (S, 3) path (the centre at each remaining step up to the landing), else None.
+    def try_hand_over(self, steps_left: int) -> Flight | None:
+        """The flight from the present state if nothing can reach the object along it, else None.
         steps_left: physics steps the episode has left."""
         if not self.eligible or steps_left <= 0:
             return None
@@ -261,9 +260,9 @@ class FlightShortcut:
         now, h = float(d.time), float(m.opt.timestep)
         peak = float(path[:, 2].max())
         if landing_step < 0:
-            return Flight(now, None, int(steps_left), None, peak), path
+            return Flight(now, None, int(steps_left), None, peak)
         # the run would stop after the landing step: landing_step steps from now
-        return Flight(now, now + landing_step * h, landing_step, np.array(path[landing_step - 1]), peak), path
+        return Flight(now, now + landing_step * h, landing_step, np.array(path[landing_step - 1]), peak)
 
 
 def _shortest_paths(graph: dict[int, list[tuple[int, float]]], source: int) -> dict[int, float]:

@@ -151,10 +151,9 @@ class Episode:
         task = self.task
         if not task.launched or task.first_ground is not None:
             return
-        handed = self._shortcut.try_hand_over(self.total_steps - self.steps)
-        if handed is None:
+        flight = self._shortcut.try_hand_over(self.total_steps - self.steps)
+        if flight is None:
             return
-        flight, _ = handed
         task.max_height = max(task.max_height, flight.peak_height_m)
         if flight.landing is not None:
             task.first_ground = flight.landing

@@ -66,6 +66,7 @@ def _stiff_pattern(tmp_path):
 def _recording(sim: Simulation) -> list[float]:
     """The fold fraction the creases are handed at each step, recorded."""
     handed: list[float] = []
+    sim.chunked = False  # the recording wraps the per-step call, which chunks of steps leave out
     apply = sim.creases.apply
     sim.creases.apply = lambda fraction: (handed.append(float(fraction)), apply(fraction))[1]
     return handed

@@ -9,12 +9,19 @@ from typing import Callable
 import numpy as np
 
 from ..pattern.tasks import TaskMetrics
+from . import chunks
 from .flight import CHECK_EVERY_STEPS, Flight, FlightShortcut
 from .guard import Divergence, GuardLimits, StabilityGuard
 from .simulation import Settling, Simulation
-from .tasks import EpisodeTask, ThrowTask, task_for
+from .tasks import (
+    LAUNCH_HEIGHT_M, EpisodeTask, FoldTask, LiftTask, LocomotionTask, NoTask, RollTask, ThrowTask, task_for,
+)
 
 _clock = time.perf_counter  # the wall clock a run's speed is measured with
+# the tasks whose read-outs the chunks' callback takes (``chunks.TASK_*``), by exact class: a
+# subclass may read more
+_CHUNK_TASKS = {NoTask: chunks.TASK_NONE, LocomotionTask: chunks.TASK_NONE, LiftTask: chunks.TASK_OBJECT,
+                RollTask: chunks.TASK_OBJECT, ThrowTask: chunks.TASK_THROW, FoldTask: chunks.TASK_FOLD}
 
 
 @dataclass(frozen=True)
@@ -203,6 +210,14 @@ def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile
     flight = steps if until_decided and on_step is None and sim.built.effects.closed_form_flight else 0
     episode = Episode(sim, follow_profile=follow_profile, limits=limits, record_every=record_every,
                       controller=controller, closed_form_flight_steps=flight)
+    task_code = _CHUNK_TASKS.get(type(episode.task))
+    stepper = sim.chunk_stepper() if task_code is not None and controller is None and on_step is None \
+        and not record_every else None
+    if stepper is not None:
+        wall, start = episode.wall_time_s, _clock()
+        stepper.episode(episode, steps, until_decided, task_code, LAUNCH_HEIGHT_M, CHECK_EVERY_STEPS)
+        episode.wall_time_s = wall + (_clock() - start)
+        return episode.report()
     step, decided = episode.step, episode.task.decided
     for _ in range(steps):
         if not step() or (until_decided and (decided() or episode.finished)):

@@ -19,6 +19,7 @@ from ..motors.dynamixel import (
 from ..pattern.errors import PatternError, Problem
 from ..pattern.panels import Panel
 from ..pattern.types import FOLD_CONTROL, CreasePattern
+from . import chunks
 from .creases import CreaseForces, crease_table
 from .kernels import deepest_contact, pwm_into
 from .profile import ProfileTrack
@@ -129,6 +130,10 @@ class Simulation:
         table = crease_table(built)
         self.creases: CreaseForces | None = CreaseForces(built, self.model, self.data, table) \
             if table.active or (self._fold_scheduled and len(table.line)) else None
+        # step in chunks inside MuJoCo where this MuJoCo allows it (``sim.chunks``; False: a Python
+        # call per step, the reference the chunks are tested against)
+        self.chunked = chunks.available()
+        self._stepper: chunks.ChunkStepper | None = None
         self.settling: Settling | None = None
         if settle and self.pattern.task.settled_start:
             self.settle()
@@ -201,7 +206,14 @@ class Simulation:
         near = [(int(g), self.ground_reach_z(int(g))) for g in objects]
         centres, energy, step = self.data.geom_xpos, self.data.energy, self.step
         quiet, steps, fell = 0, 0, False
-        while steps * step_s < max_seconds and quiet < hold_steps:
+        stepper = self.chunk_stepper()
+        if stepper is not None:
+            max_steps = 0  # the loop below runs while steps * step_s < max_seconds
+            while max_steps * step_s < max_seconds:
+                max_steps += 1
+            steps, quiet, fell = stepper.settle(max_steps, hold_steps, SETTLED_KINETIC_ENERGY_J, objects,
+                                                np.array([top for _, top in near]), ground, grounded_at_start)
+        while stepper is None and steps * step_s < max_seconds and quiet < hold_steps:
             step()
             steps += 1
             quiet = quiet + 1 if energy[1] < SETTLED_KINETIC_ENERGY_J else 0
@@ -343,19 +355,43 @@ class Simulation:
             at = self.data.time - self._profile_start_s
             if self._direct_names:
                 self.data.ctrl[self._direct_act] = self.track.targets_at(at, self._direct_names)
-            writes = self._goal_writes
-            # 1e-9 s: a keyframe time that the step count reaches only up to float round-off
-            while self._next_write < len(writes) and writes[self._next_write][0] <= at + 1e-9:
-                t, j, goal, speed = writes[self._next_write]
-                self._write_goal(j, goal, speed, self._profile_start_s + t)
-                self._next_write += 1
+            self._apply_goal_writes()
             # without a fold schedule the fold fraction is 0 throughout (reset set it)
             if self._fold_scheduled:
                 self.fold_target = float(self.track.targets_at(at, (FOLD_CONTROL,))[0])
 
+    def _apply_goal_writes(self) -> None:
+        """The goal writes whose keyframe time has come (``apply_profile``'s part that a chunk of
+        steps leaves to Python, between chunks)."""
+        writes = self._goal_writes
+        at = self.data.time - self._profile_start_s
+        # 1e-9 s: a keyframe time that the step count reaches only up to float round-off
+        while self._next_write < len(writes) and writes[self._next_write][0] <= at + 1e-9:
+            t, j, goal, speed = writes[self._next_write]
+            self._write_goal(j, goal, speed, self._profile_start_s + t)
+            self._next_write += 1
+
+    def chunk_stepper(self) -> "chunks.ChunkStepper | None":
+        """The stepper that runs this simulation's steps in chunks inside MuJoCo (``sim.chunks``), or
+        None where it steps the per-step way: ``chunked`` off, or work the callback does not know
+        (a staged fold), or crease angles not yet tracked (the first step sets them)."""
+        if not self.chunked:
+            return None
+        if self._stepper is None:
+            self._stepper = chunks.ChunkStepper(self)
+        creases = self.creases
+        if not self._stepper.supported() or (creases is not None and creases._last is None
+                                             and len(creases.table.line)):
+            return None
+        return self._stepper
+
     def step(self, n: int = 1, *, follow_profile: bool = False) -> None:
         """Advance ``n`` steps; ``follow_profile`` plays the profile first at each, else every
         target (the fold fraction too) holds. Dynamixel motors follow their profiles either way."""
+        stepper = self.chunk_stepper() if n > 1 else None
+        if stepper is not None:
+            stepper.step(n, follow_profile)
+            return
         for _ in range(n):
             if follow_profile:
                 self.apply_profile()

@@ -1,0 +1,190 @@
+"""Stepping in chunks inside MuJoCo (``sim.chunks``) gives exactly the per-step loop's results.
+
+Every comparison here is bit for bit: the same step counts, read-outs, divergences and the same
+full physics state at the end, with ``Simulation.chunked`` on and off.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from origami_ros.designs import catapult
+from origami_ros.model.mjcf import build_model
+from origami_ros.pattern import load_pattern, pattern_from_dict
+from origami_ros.resources import patterns_dir
+from origami_ros.sim import Simulation, chunks, run_episode
+from origami_ros.sim.flight import CHECK_EVERY_STEPS
+from origami_ros.sim.guard import GuardLimits
+from origami_ros.sim.runner import Episode
+from origami_ros.sim.tasks import LAUNCH_HEIGHT_M
+
+from test_flight import Kicker, kicked_scene
+
+# random catapult designs (fold angle deg, arm length m) of seed 1: the sphere rolls off in most, one throws
+DESIGNS = [(float(t), float(a)) for t, a in zip(*np.random.default_rng(1).uniform((100, 0.08), (170, 0.18),
+                                                                                    (6, 2)).T)]
+
+
+def both(built, run):
+    """run(sim) on a per-step and on a chunked Simulation of ``built``: the two results."""
+    out = []
+    for chunked in (False, True):
+        sim = Simulation(built, settle=False)
+        sim.chunked = chunked
+        out.append((run(sim), sim))
+    return out
+
+
+def assert_same_run(a, b, sim_a, sim_b):
+    assert a.steps == b.steps
+    assert a.divergence == b.divergence
+    assert a.metrics == b.metrics
+    assert a.max_edge_strain == b.max_edge_strain and a.max_penetration_m == b.max_penetration_m
+    assert a.settling == b.settling
+    assert a.warnings == b.warnings
+    assert (a.flight is None) == (b.flight is None)
+    if a.flight is not None:
+        for field in ("handed_over_s", "landed_s", "steps_skipped", "peak_height_m"):
+            assert getattr(a.flight, field) == getattr(b.flight, field)
+        np.testing.assert_array_equal(a.flight.landing, b.flight.landing)
+    for name in a.objects:
+        np.testing.assert_array_equal(a.objects[name], b.objects[name])
+    np.testing.assert_array_equal(sim_a.state(), sim_b.state())
+
+
+def test_this_mujoco_steps_in_chunks():
+    # the layout check passed, so the tests below compare two different loops
+    assert chunks.available()
+
+
+def settle_and_throw(sim: Simulation):
+    sim.settle()
+    return run_episode(sim, until_decided=True)
+
+
+@pytest.mark.parametrize("design", DESIGNS)
+def test_a_catapult_design_settles_and_throws_exactly_as_step_by_step(design):
+    (a, sim_a), (b, sim_b) = both(build_model(catapult(*design)), settle_and_throw)
+    assert_same_run(a, b, sim_a, sim_b)
+    np.testing.assert_array_equal(sim_a.creases._last, sim_b.creases._last)
+
+
+def test_the_designs_cover_a_throw_and_a_fall():
+    # the comparison above means something only if it covers both ways an episode ends
+    outcomes = set()
+    for design in DESIGNS:
+        sim = Simulation(build_model(catapult(*design)))
+        report = run_episode(sim, until_decided=True)
+        outcomes.add(("throw" if report.metrics.distance_m > 0 else "no throw",
+                      "fell" if sim.settling.fell_to_ground else "settled"))
+    assert ("throw", "settled") in outcomes and ("no throw", "fell") in outcomes
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in patterns_dir().glob("*.yaml")))
+def test_every_mechanism_runs_its_whole_task_exactly_as_step_by_step(name):
+    pattern = load_pattern(patterns_dir() / f"{name}.yaml")
+
+    def run(sim):
+        if pattern.task.settled_start:
+            sim.settle()
+        from origami_ros.sim.controllers import controller_for
+        return run_episode(sim, 1.0, controller=controller_for(pattern))
+
+    (a, sim_a), (b, sim_b) = both(build_model(pattern), run)
+    assert_same_run(a, b, sim_a, sim_b)
+
+
+@pytest.mark.parametrize("limits", [GuardLimits(max_strain=2e-5), GuardLimits(max_speed=30.0),
+                                    GuardLimits(max_kinetic_energy=7e-4)], ids=["strain", "speed", "energy"])
+def test_a_divergence_is_reported_at_the_same_step_and_place(limits):
+    def run(sim):
+        sim.settle()
+        return run_episode(sim, until_decided=True, limits=limits)
+
+    (a, sim_a), (b, sim_b) = both(build_model(catapult(*DESIGNS[3])), run)
+    assert a.divergence is not None, "the limits should trip the guard"
+    assert_same_run(a, b, sim_a, sim_b)
+
+
+def test_a_mujoco_warning_mid_run_is_reported_as_step_by_step():
+    def run(sim):
+        sim.settle()
+        # MuJoCo refuses an acceleration past 1e10 (mjWARN_BADQACC) and resets: the guard reports it
+        sim.model.opt.gravity[:] = (0.0, 0.0, -2e10)
+        return run_episode(sim, until_decided=True)
+
+    (a, sim_a), (b, sim_b) = both(build_model(catapult(*DESIGNS[3])), run)
+    assert a.divergence is not None and "BADQACC" in a.divergence.reason
+    assert_same_run(a, b, sim_a, sim_b)
+
+
+def test_a_flight_is_handed_to_the_closed_form_at_the_same_step():
+    pattern = pattern_from_dict(kicked_scene())
+
+    def run(sim):
+        steps = int(round(sim.pattern.task.seconds / sim.model.opt.timestep))
+        kicker = Kicker()
+        episode = Episode(sim, controller=kicker, closed_form_flight_steps=steps)
+        while not kicker.done:
+            episode.step()
+        episode.controller = None  # the kick is over: the rest runs as run_episode runs it
+        stepper = sim.chunk_stepper()
+        if stepper is None:
+            while episode.step() and not (episode.task.decided() or episode.finished):
+                pass
+        else:
+            stepper.episode(episode, steps, True, chunks.TASK_THROW, LAUNCH_HEIGHT_M, CHECK_EVERY_STEPS)
+        return episode.report()
+
+    (a, sim_a), (b, sim_b) = both(build_model(pattern), run)
+    assert a.flight is not None and a.flight.landing is not None
+    assert_same_run(a, b, sim_a, sim_b)
+
+
+def test_steps_with_the_profile_playing_match_step_by_step():
+    built = build_model(catapult(*DESIGNS[3]))
+    states = []
+    for chunked in (False, True):
+        sim = Simulation(built, settle=False)
+        sim.chunked = chunked
+        sim.settle()
+        for n in (7, 100, 333, 1):  # across goal writes and the motors' profile pieces
+            sim.step(n, follow_profile=True)
+        states.append((sim.state(), sim.fold_target, sim.creases.last_damping_power))
+    np.testing.assert_array_equal(states[0][0], states[1][0])
+    assert states[0][1:] == states[1][1:]
+
+
+def test_simulations_stepping_in_threads_at_once_keep_to_themselves():
+    built = [build_model(catapult(*d)) for d in DESIGNS[2:5]]
+    alone = []
+    for b in built:
+        sim = Simulation(b)
+        sim.step(3000)
+        alone.append(sim.state())
+    sims = [Simulation(b) for b in built]
+    threads = [threading.Thread(target=s.step, args=(3000,)) for s in sims]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for sim, state in zip(sims, alone):
+        np.testing.assert_array_equal(sim.state(), state)
+    assert not chunks._registry[0::2].any(), "a finished chunk left its simulation registered"
+
+
+def test_a_fresh_process_loads_the_compiled_callback_and_steps_the_same():
+    script = ("import numpy as np; from origami_ros.designs import catapult; from origami_ros.sim import Simulation;"
+              "from origami_ros.model.mjcf import build_model;"
+              f"s = Simulation(build_model(catapult{DESIGNS[3]})); s.step(500); print(s.state().tobytes().hex())")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    sim = Simulation(build_model(catapult(*DESIGNS[3])), settle=False)
+    sim.chunked = False
+    sim.settle()
+    sim.step(500)
+    assert bytes.fromhex(out.stdout.strip()) == sim.state().tobytes()

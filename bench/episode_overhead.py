@@ -5,8 +5,9 @@ measured on the same steps in the same run:
 - the physics floor: a bare loop of the profile, the task's controller (the balancer's), and
   ``Simulation.step`` (the motors' firmware law, the crease forces and ``mj_step``) over the
   episode's steps, settling included: nothing a run could leave out;
-- MuJoCo's share of it: the time inside ``mj_step`` in that loop, on the same states: what the
-  model would cost if its crease forces and motors ran inside MuJoCo.
+- the compiled floor: the same steps in chunks inside MuJoCo (``Simulation.step``: the profile, the
+  motors and the crease forces in the compiled callback of ``sim.chunks``), no Python per step;
+- MuJoCo's share of it: the time inside ``mj_step`` in the bare loop, on the same states.
 
 Goal: the episode within 1.15 x the physics floor. Times are this process's CPU time
 (``time.process_time``), so other work on the machine does not count; each design is timed
@@ -82,9 +83,21 @@ def floor_loop(sim: Simulation, steps: int, time_mj_step: bool) -> float:
     return inside if time_mj_step else CLOCK() - start
 
 
-def floors(sim: Simulation, steps: int) -> tuple[float, float]:
-    """(CPU s of the bare physics loop, of which inside mj_step s)."""
-    return floor_loop(sim, steps, False), floor_loop(sim, steps, True)
+def compiled_floor(sim: Simulation, steps: int) -> float:
+    """CPU s of the same steps in chunks inside MuJoCo (``Simulation.step``, which runs the profile,
+    the motors and the crease forces in the compiled callback): the physics with no Python per
+    step; NaN where the model steps the per-step way (a closed-loop controller, RK4, staged folds)."""
+    if controller_for(sim.pattern) is not None or sim.chunk_stepper() is None:
+        return float("nan")
+    sim.reset()
+    start = CLOCK()
+    sim.step(steps, follow_profile=True)
+    return CLOCK() - start
+
+
+def floors(sim: Simulation, steps: int) -> tuple[float, float, float]:
+    """(CPU s of the bare physics loop, of which inside mj_step s, of the compiled floor)."""
+    return floor_loop(sim, steps, False), floor_loop(sim, steps, True), compiled_floor(sim, steps)
 
 
 def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
@@ -93,10 +106,11 @@ def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
     for _ in range(repeats):
         wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
         total = settle_steps + steps
-        physics, inside = floors(sim, total)
-        runs.append((wall, build, physics, inside))
-    wall, build, physics, inside = (min(column) for column in zip(*runs))
-    return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside}
+        physics, inside, compiled = floors(sim, total)
+        runs.append((wall, build, physics, inside, compiled))
+    wall, build, physics, inside, compiled = (min(column) for column in zip(*runs))
+    return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside,
+            "compiled": compiled}
 
 
 def ratios(runs: list[dict]) -> tuple[float, float, float]:
@@ -106,8 +120,16 @@ def ratios(runs: list[dict]) -> tuple[float, float, float]:
     return wall / physics, (wall - build) / physics, physics / mujoco_s
 
 
-def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
-    """Bars per scene: the episode over its physics floor with and without the build, and the goal."""
+def compiled_ratios(runs: list[dict]) -> tuple[float, float, float]:
+    """(episode over the compiled floor, the same without the build, the compiled floor over mj_step)."""
+    wall, compiled = sum(r["wall"] for r in runs), sum(r["compiled"] for r in runs)
+    build, mujoco_s = sum(r["build"] for r in runs), sum(r["mujoco"] for r in runs)
+    return wall / compiled, (wall - build) / compiled, compiled / mujoco_s
+
+
+def plot(path: str, rows: list[tuple[str, tuple[float, ...]]]) -> None:
+    """Bars per scene: the episode over its physics floor with and without the build, over the
+    compiled floor with it, and the goal. rows: (label, ratios() + compiled_ratios())."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -116,14 +138,16 @@ def plot(path: str, rows: list[tuple[str, tuple[float, float, float]]]) -> None:
     labels = [label for label, _ in rows]
     y = np.arange(len(rows))
     fig, ax = plt.subplots(figsize=(7, 0.45 * len(rows) + 2.0))
-    ax.barh(y + 0.2, [r[0] for _, r in rows], 0.4, label="episode / physics floor (build included)")
-    ax.barh(y - 0.2, [r[1] for _, r in rows], 0.4, label="episode / physics floor (build left out)")
+    ax.barh(y - 0.27, [r[0] for _, r in rows], 0.27, label="episode / physics floor (build included)")
+    ax.barh(y, [r[1] for _, r in rows], 0.27, label="episode / physics floor (build left out)")
+    ax.barh(y + 0.27, [r[3] for _, r in rows], 0.27, label="episode / compiled floor (build included)")
     ax.axvline(GOAL, color="red", lw=1, label=f"goal {GOAL} x")
     ax.axvline(1.0, color="black", lw=0.8)
     ax.set_yticks(y, labels)
     ax.invert_yaxis()
-    ax.set_xlabel("CPU time over the bare physics loop of the same steps")
+    ax.set_xlabel("CPU time over the physics floor of the same steps")
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
+    ax.set_xlim(0, max(2.0, max(max(r[0], r[3]) for _, r in rows if np.isfinite(r[3])) + 0.1))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"wrote {path}")
@@ -134,8 +158,10 @@ def row(label: str, runs: list[dict]) -> str:
     physics, mujoco_s = sum(r["physics"] for r in runs), sum(r["mujoco"] for r in runs)
     steps = sum(r["steps"] for r in runs)
     ratio, no_build, physics_over_mujoco = ratios(runs)
+    over_compiled, over_compiled_no_build, compiled_over_mujoco = compiled_ratios(runs)
     return (f"{label:<22} {len(runs):>4} {steps:>8} {1e3 * wall / len(runs):>9.1f} {100 * build / wall:>7.1f} "
-            f"{ratio:>9.3f} {no_build:>9.3f} {wall / mujoco_s:>9.3f} {physics_over_mujoco:>9.3f} "
+            f"{ratio:>9.3f} {no_build:>9.3f} {over_compiled:>9.3f} {over_compiled_no_build:>9.3f} "
+            f"{wall / mujoco_s:>9.3f} {physics_over_mujoco:>9.3f} {compiled_over_mujoco:>9.3f} "
             f"{1e6 * physics / steps:>8.1f}  {'goal met' if ratio <= GOAL else 'goal missed'}")
 
 
@@ -149,7 +175,7 @@ def main() -> int:
     print(f"{os.cpu_count()} cpus visible, load average {os.getloadavg()[0]:.2f}; goal: episode <= {GOAL} x the "
           "physics floor\n")
     header = (f"{'scene':<22} {'runs':>4} {'steps':>8} {'ms/run':>9} {'build%':>7} {'/physics':>9} {'no build':>9} "
-              f"{'/mj_step':>9} {'phys/mj':>9} {'us/step':>8}")
+              f"{'/compiled':>9} {'no build':>9} {'/mj_step':>9} {'phys/mj':>9} {'comp/mj':>9} {'us/step':>8}")
     print(header)
     rng = np.random.default_rng(args.seed)
     (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
@@ -157,17 +183,19 @@ def main() -> int:
     measure(lambda: catapult(*designs[0]), True, 1)  # compiled kernels loaded, caches warm
     runs = [measure(lambda d=d: catapult(*d), True, args.repeats) for d in designs]
     print(row(f"catapult x {args.designs}", runs), flush=True)
-    plotted = [(f"catapult x {args.designs}", ratios(runs))]
+    plotted = [(f"catapult x {args.designs}", ratios(runs) + compiled_ratios(runs))]
     for path in sorted(patterns_dir().glob("*.yaml")):
         pattern = load_pattern(path)
         until = pattern.task.kind == "throw"
         runs = [measure(lambda p=pattern: p, until, args.repeats)]
         print(row(path.stem, runs), flush=True)
-        plotted.append((path.stem, ratios(runs)))
+        plotted.append((path.stem, ratios(runs) + compiled_ratios(runs)))
     print("\n/physics: the episode (build included) over the bare physics loop of the same steps; no build: the "
-          "same without the build;\n/mj_step: the episode over the time inside mj_step; phys/mj: the physics floor "
-          "over it (the crease forces, motors and profile on top of MuJoCo's step);\nus/step: the physics floor "
-          "per step; build%: the episode's share spent making the pattern and compiling the model")
+          "same without the build;\n/compiled: the episode over the same physics in chunks inside MuJoCo (no Python "
+          "per step; nan: a model that steps the per-step way);\n/mj_step: the episode over the time inside mj_step; "
+          "phys/mj and comp/mj: the two floors over it (the crease forces, motors and profile on top of MuJoCo's "
+          "step);\nus/step: the physics floor per step; build%: the episode's share spent making the pattern and "
+          "compiling the model")
     if args.png:
         plot(args.png, plotted)
     return 0

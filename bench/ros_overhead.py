@@ -7,6 +7,8 @@ round trip against the same episode in-process.
 Two loops without ROS, in a process of their own with nothing else of this bench running (the node
 is stopped with SIGSTOP meanwhile):
 - bare: ``mujoco.mj_step`` over and over on the Simulation's model (no controls, no crease forces);
+- floor: ``Simulation.step(200)`` over and over, the model's physics (motors, crease forces) in chunks
+  inside MuJoCo (``sim.chunks``) with nothing else;
 - live: ``LiveSimulation.advance_due()`` flat out, the loop the node's physics thread runs
   (``Simulation.step``: motors, crease forces, mj_step; the guard every 10 steps), minus ROS,
   from the start pose.
@@ -64,6 +66,13 @@ def serve_baselines() -> None:
                 for _ in range(20):
                     mujoco.mj_step(m, d)
             simulated = d.time - t0
+            live.reset()
+        elif loop == "floor":
+            live.reset()
+            t0 = sim.time
+            while time.perf_counter() - wall < float(seconds):
+                sim.step(200)
+            simulated = sim.time - t0
             live.reset()
         else:
             live.reset()                  # the node's measurement starts from its reset too
@@ -186,10 +195,11 @@ def main() -> int:
             os.killpg(node.proc.pid, signal.SIGSTOP)      # nothing of this bench runs beside the baselines
             try:
                 bare, live = baselines.ask(f"bare {args.seconds}"), baselines.ask(f"live {args.seconds}")
+                floor = baselines.ask(f"floor {args.seconds}")
             finally:
                 os.killpg(node.proc.pid, signal.SIGCONT)
             probe.call(SetBool, "set_pause", SetBool.Request(data=False))
-            row = {"bare": bare["rtf"], "live": live["rtf"], "live_cpu": live["cpu"]}
+            row = {"bare": bare["rtf"], "live": live["rtf"], "live_cpu": live["cpu"], "floor": floor["rtf"]}
             row["node"], row["node_cpu"], row["rates"] = node_rtf(probe, node.proc.pid, args.seconds)
             rows.append(row)
         round_trips = []
@@ -204,21 +214,28 @@ def main() -> int:
         baselines.close(30)
         probe.close()
         node.stop()
-    column = {k: [r[k] for r in rows] for k in ("bare", "live", "node")}
+    column = {k: [r[k] for r in rows] for k in ("bare", "floor", "live", "node")}
     print(f"catapult, preset default (0.5 ms step), {os.cpu_count()} cores, load average "
           f"{os.getloadavg()[0]:.2f}; {args.repeats} interleaved repeats of {args.seconds:g} s")
     print(f"bare mj_step loop            real-time factor {statistics.median(column['bare']):7.2f}  "
           f"(runs: {_runs(column['bare'])})")
+    print(f"physics floor (in chunks)    real-time factor {statistics.median(column['floor']):7.2f}  "
+          f"(runs: {_runs(column['floor'])})")
     print(f"live loop, no ROS            real-time factor {statistics.median(column['live']):7.2f}  "
           f"(runs: {_runs(column['live'])})")
     print(f"sim_node, every topic        real-time factor {statistics.median(column['node']):7.2f}  "
           f"(runs: {_runs(column['node'])})")
     vs_bare = [r["node"] / r["bare"] for r in rows]
     vs_live = [r["node"] / r["live"] for r in rows]
+    vs_floor = [r["node"] / r["floor"] for r in rows]
+    print(f"sim_node / physics floor     {statistics.median(vs_floor):.3f}  (runs: {_runs(vs_floor)}): the model's "
+          f"own physics, stepped in chunks inside MuJoCo")
     print(f"sim_node / bare loop         {statistics.median(vs_bare):.3f}  (runs: {_runs(vs_bare)})")
     print(f"sim_node / live loop         {statistics.median(vs_live):.3f}  (runs: {_runs(vs_live)}): what ROS costs")
     print(f"live loop / bare loop        {statistics.median(column['live']) / statistics.median(column['bare']):.3f}"
-          f"  (the physics' own Python per step: motors, crease forces)")
+          f"  (the model's physics on top of mj_step: motors, crease forces)")
+    print(f"live loop / physics floor    {statistics.median(column['live']) / statistics.median(column['floor']):.3f}"
+          f"  (the live loop's guard and bookkeeping)")
     cpu = [r["node_cpu"] / r["live_cpu"] for r in rows]
     print(f"CPU per sim s, node / live   {statistics.median(cpu):.3f}  (runs: {_runs(cpu)}; the node's process, "
           f"every thread, against the live loop's: what ROS costs, less sensitive to load)")

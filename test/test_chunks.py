@@ -6,6 +6,7 @@ full physics state at the end, with ``Simulation.chunked`` on and off.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 import threading
@@ -15,6 +16,7 @@ import pytest
 
 from origami_ros.designs import catapult
 from origami_ros.model.mjcf import build_model
+from origami_ros.model.presets import resolve
 from origami_ros.pattern import load_pattern, pattern_from_dict
 from origami_ros.resources import patterns_dir
 from origami_ros.sim import Simulation, chunks, run_episode
@@ -188,3 +190,64 @@ def test_a_fresh_process_loads_the_compiled_callback_and_steps_the_same():
     sim.settle()
     sim.step(500)
     assert bytes.fromhex(out.stdout.strip()) == sim.state().tobytes()
+
+
+def test_rk4_steps_the_per_step_way():
+    # RK4 runs four forward passes a step, each of which would call the callback
+    pattern = load_pattern(patterns_dir() / "two_panel_fold.yaml")
+    sim = Simulation(build_model(pattern, dataclasses.replace(resolve(pattern).settings, integrator="RK4")))
+    assert sim.chunk_stepper() is None
+    euler = Simulation(build_model(pattern, dataclasses.replace(resolve(pattern).settings, integrator="Euler")))
+    assert euler.chunk_stepper() is not None
+
+
+def live_runs(built, chunked: bool, blow_up_after: int | None = None):
+    """A paused LiveSimulation stepped by ``step`` through its profile (337 steps at a time, across
+    its guard's 10-step looks); with ``blow_up_after`` steps, gravity MuJoCo refuses then."""
+    from origami_ros.sim.live import LiveSimulation
+
+    sim = Simulation(built, settle=False)
+    sim.chunked = chunked
+    sim.settle()
+    live = LiveSimulation(sim, 0.0)
+    live.start_profile()
+    live.set_paused(True)
+    said = []
+    for _ in range(4):
+        if blow_up_after is not None and live.stepped_s >= blow_up_after * live.dt:
+            sim.model.opt.gravity[:] = (0.0, 0.0, -2e10)
+        try:
+            said.append(live.step(337))
+        except ValueError as error:
+            said.append(str(error))
+            break
+    return said, sim.state(), live
+
+
+@pytest.mark.parametrize("blow_up_after", [None, 600], ids=["profile", "divergence"])
+def test_the_live_loop_steps_and_trips_as_step_by_step(blow_up_after):
+    built = build_model(catapult(*DESIGNS[3]))
+    said_a, state_a, live_a = live_runs(built, False, blow_up_after)
+    said_b, state_b, live_b = live_runs(built, True, blow_up_after)
+    assert said_a == said_b
+    np.testing.assert_array_equal(state_a, state_b)
+    assert live_a.last_divergence == live_b.last_divergence
+    assert (blow_up_after is not None) == bool(live_a.last_divergence)
+
+
+def test_a_wall_budget_ends_a_live_chunk_at_a_guard_look_past_it():
+    from origami_ros.sim.live import GUARD_EVERY_STEPS, LiveSimulation
+
+    now = [0.0]
+    sim = Simulation(build_model(catapult(*DESIGNS[3])))
+    live = LiveSimulation(sim, 0.0, clock=lambda: now[0])
+    stepper = sim.chunk_stepper()
+    run = stepper._run
+
+    def slow_run(n):  # each step takes 1 ms of the (fake) wall clock
+        now[0] += 1e-3 * n
+        return run(n)
+
+    stepper._run = slow_run
+    taken = live.advance_due(budget_s=0.025)
+    assert taken % GUARD_EVERY_STEPS == 0 and 25 <= taken <= 25 + chunks.LONG_CHUNK_STEPS

@@ -136,6 +136,7 @@ def test_flat_out_steps_a_chunk_per_call_and_paused_steps_nothing(catapult_patte
 def test_a_wall_budget_cuts_a_chunk_at_the_next_guard_check(catapult_pattern):
     clock = FakeClock()
     live = LiveSimulation(Simulation.from_preset(catapult_pattern, "default"), 0.0, clock=clock)
+    live.sim.chunked = False  # the fake clock ticks in Simulation.step, which chunks of steps go around
     ticking = live.sim.step
 
     def slow_step(n, **kwargs):          # each step takes 1 ms of the (fake) wall clock

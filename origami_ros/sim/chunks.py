@@ -54,9 +54,12 @@ from .kernels import crease_step, deepest_contact, interp_into, pwm_into, vertic
 if TYPE_CHECKING:  # pragma: no cover
     from .simulation import Simulation
 
-# steps a chunk runs at most: a chunk costs about 10 us of Python on top of its steps, and a
-# chunk that has to rewind steps again up to this many
+# steps a chunk of an episode or a settling runs at most: a chunk costs about 10 us of Python on top
+# of its steps, and one that has to rewind (an episode decided inside it) steps again up to this many
 CHUNK_STEPS = 32
+# ... of plain or live stepping, which rewinds only on a divergence: about 3 ms of the catapult,
+# the most a live loop's chunk overruns its wall-clock budget (a 100 Hz publishing grid)
+LONG_CHUNK_STEPS = 100
 # simulations that may step at once in one process (threads), each in a slot of the registry
 SLOTS = 32
 
@@ -67,6 +70,7 @@ _REGISTRY_SYMBOL = "origami_ros_chunk_registry"
 _registry = np.zeros(2 * SLOTS, dtype=np.int64)
 llvm.add_symbol(_REGISTRY_SYMBOL, _registry.ctypes.data)
 _registry_lock = threading.Lock()
+_free_slots = list(range(SLOTS))
 
 
 # --- raw memory, for the callback -----------------------------------------------------------------
@@ -203,8 +207,8 @@ N_ARRAYS = 54
  C_N_DIRECT, C_DIRECT_WIDTH, C_FOLD_WIDTH, C_HOLDING, C_N_MOTORS, C_TASK, C_BODY, C_GEOM, C_GROUND,
  C_UNTIL_DECIDED, C_FLIGHT, C_FLIGHT_QPOS, C_FLIGHT_EVERY, C_BASE_INDEX, C_GROUNDED_AT_START,
  C_HOLD_STEPS, C_OFF_NCON, C_OFF_NEFC, C_OFF_TIME, C_OFF_CONTACT, C_OFF_EFC_TYPE, C_OFF_EFC_POS,
- C_CONTACT_SIZE, C_CON_DIST, C_CON_GEOM1, C_CON_GEOM2, C_CON_GEOM) = range(34)
-N_CONFIG = 34
+ C_CONTACT_SIZE, C_CON_DIST, C_CON_GEOM1, C_CON_GEOM2, C_CON_GEOM, C_GUARD_EVERY, C_GUARD_LAST) = range(36)
+N_CONFIG = 36
 
 # floats (the state array, part of the block a chunk rewinds)
 (S_STEP, S_DONE, S_EVENT, S_EVENT_AT, S_FOLD_TARGET, S_PROFILE_START, S_TIMESTEP, S_POWER, S_MAX_SPEED,
@@ -253,6 +257,13 @@ def _read_i64(address):
 @njit(cache=True, inline="always")
 def _read_f64(address):
     return carray(_f64_at(address), (1,))[0]
+
+
+@njit(cache=True, inline="always")
+def _guarded(cfg, index):
+    """Whether the guard looks at the state after step ``index`` of the run (counted from
+    C_BASE_INDEX's origin): every C_GUARD_EVERY steps and after the run's last (C_GUARD_LAST)."""
+    return (index + 1) % cfg[C_GUARD_EVERY] == 0 or index == cfg[C_GUARD_LAST]
 
 
 @njit(cache=True)
@@ -364,6 +375,8 @@ def _objects_on_ground(data, cfg, geoms, ground):
 def _after_episode_step(ctx, cfg, state, data, k, time):
     """The read-outs the per-step loop takes after step k, from this step's derived quantities:
     the guard's energy and strain tests, the strain and penetration maxima, the task."""
+    if not _guarded(cfg, cfg[C_BASE_INDEX] + k):
+        return
     energy, edges, inverse = _f64(ctx, A_ENERGY), _f64(ctx, A_EDGES), _f64(ctx, A_INVERSE_REST)
     if energy[1] > state[S_MAX_KINETIC]:
         _stop(state, EVENT_ABORT, k)
@@ -443,7 +456,7 @@ def _state_checks(ctx, cfg, state, k):
     """The guard's tests of the state after step k - 1 (non-finite, too fast) and, for a flight the
     closed form may take, whether the check after step k - 1 must run in Python; False to stop."""
     qpos = _f64(ctx, A_QPOS)
-    if not state_ok(qpos, _f64(ctx, A_QVEL), state[S_MAX_SPEED]):
+    if _guarded(cfg, cfg[C_BASE_INDEX] + k - 1) and not state_ok(qpos, _f64(ctx, A_QVEL), state[S_MAX_SPEED]):
         _stop(state, EVENT_ABORT, k - 1)
         return False
     if cfg[C_FLIGHT] and (cfg[C_BASE_INDEX] + k - 1) % cfg[C_FLIGHT_EVERY] == 0 \
@@ -510,13 +523,13 @@ def _install() -> None:
 
 
 
-def _steps_within(gap_s: float, step_s: float) -> int:
-    """How many steps a chunk may take so that something ``gap_s`` s ahead of its first step stays
-    ahead of all its later ones, a whole step to spare for round-off in the accumulated time (at
-    least 1: the first step's own due work Python has done)."""
+def _steps_within(gap_s: float, step_s: float, most: int) -> int:
+    """How many steps (at most ``most``) a chunk may take so that something ``gap_s`` s ahead of its
+    first step stays ahead of all its later ones, a whole step to spare for round-off in the
+    accumulated time (at least 1: the first step's own due work Python has done)."""
     if not math.isfinite(gap_s):
-        return CHUNK_STEPS
-    return max(1, min(CHUNK_STEPS, int(gap_s / step_s)))
+        return most
+    return max(1, min(most, int(gap_s / step_s)))
 
 
 class ChunkStepper:
@@ -552,7 +565,11 @@ class ChunkStepper:
         self._snapshot_info = self._warning_info.copy()
         self.config = np.zeros(N_CONFIG, dtype=np.int64)
         self.ctx = np.zeros(2 * N_ARRAYS, dtype=np.int64)
+        self._ctx_address = self.ctx.ctypes.data
         self._held: dict[int, np.ndarray] = {}
+        # RK4 runs four forward passes a step, each of which would call the callback
+        self._rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        self._has_motors = len(sim._dxl) > 0
         cfg = self.config
         (cfg[C_OFF_NCON], cfg[C_OFF_NEFC], cfg[C_OFF_TIME], cfg[C_OFF_CONTACT], cfg[C_OFF_EFC_TYPE],
          cfg[C_OFF_EFC_POS], cfg[C_CONTACT_SIZE], cfg[C_CON_DIST], cfg[C_CON_GEOM1], cfg[C_CON_GEOM2],
@@ -610,9 +627,10 @@ class ChunkStepper:
         self.ctx[2 * index + 1] = array.shape[0] if array.ndim else 1
 
     def supported(self) -> bool:
-        """Whether this simulation's per-step work is all the callback knows (a staged fold is not)."""
+        """Whether this simulation's per-step work is all the callback knows: not a staged fold, and
+        not RK4 (the integrator is read when the stepper is made)."""
         creases = self.sim.creases
-        return creases is None or creases.stages is None
+        return not self._rk4 and (creases is None or creases.stages is None)
 
     def _refresh(self) -> None:
         """Re-point what Python may have replaced since the last chunk (the motors' profiles after a
@@ -624,7 +642,7 @@ class ChunkStepper:
             for index, array in ((A_GOAL, profiles.goal), (A_PIECE_START, profiles._start), (A_C0, profiles._c0),
                                  (A_C1, profiles._c1), (A_C2, profiles._c2)):
                 self._put(index, array)
-        if len(sim._dxl):
+        if self._has_motors:
             profiles.positions(float(self._d.time))  # crossing into the next piece, as the step would
         self.config[C_HOLDING] = int(profiles._holding)
         creases = sim.creases
@@ -636,16 +654,16 @@ class ChunkStepper:
                 self._put(A_DAMPERS, creases.dampers)
                 self._put(A_REST, creases.rest)
 
-    def _chunk_limit(self, follow_profile: bool) -> int:
-        """Steps the next chunk may take before Python's next due work: a goal write (with
-        ``follow_profile``) or a motor profile's next piece."""
+    def _chunk_limit(self, follow_profile: bool, most: int = CHUNK_STEPS) -> int:
+        """Steps (at most ``most``) the next chunk may take before Python's next due work: a goal
+        write (with ``follow_profile``) or a motor profile's next piece."""
         sim, step_s, now = self.sim, float(self._m.opt.timestep), float(self._d.time)
-        limit = _steps_within(sim.motor_profiles._next_change - now, step_s) if len(sim._dxl) else CHUNK_STEPS
+        limit = _steps_within(sim.motor_profiles._next_change - now, step_s, most) if self._has_motors else most
         writes = sim._goal_writes
         if follow_profile and sim._next_write < len(writes):
             # apply_profile writes once writes[...][0] <= time - profile_start + 1e-9
             gap = writes[sim._next_write][0] - 1e-9 - (now - sim.profile_start_s)
-            limit = min(limit, _steps_within(gap, step_s))
+            limit = min(limit, _steps_within(gap, step_s, most))
         return limit
 
     def _sync_in(self, follow_profile: bool) -> None:
@@ -696,17 +714,71 @@ class ChunkStepper:
         state[S_STEP] = state[S_DONE] = state[S_EVENT] = 0.0
         d_address = self._d._address
         with _registry_lock:
-            slot = int(np.flatnonzero(_registry[0::2] == 0)[0])
-            _registry[2 * slot + 1] = self.ctx.ctypes.data
-            _registry[2 * slot] = d_address
+            slot = _free_slots.pop()
+        _registry[2 * slot + 1] = self._ctx_address
+        _registry[2 * slot] = d_address
         try:
             mujoco.mj_step(self._m, self._d, nstep=n)
         finally:
             _registry[2 * slot] = 0
+            with _registry_lock:
+                _free_slots.append(slot)
         return int(state[S_EVENT])
 
-    def _warned(self) -> bool:
-        return bool((self._warning_number != self._snapshot_number).any())
+    def _warned(self, guard) -> bool:
+        """Whether MuJoCo raised a warning since ``guard`` (a StabilityGuard) started: it trips on one."""
+        return bool((self._warning_number > guard._warned).any())
+
+    def guarded_steps(self, n: int, follow_profile: bool, guard, every: int, deadline: float | None,
+                      clock) -> tuple[int, object]:
+        """``LiveSimulation._advance``'s loop in chunks: ``n`` steps with ``guard`` (a StabilityGuard)
+        looking after every ``every`` steps and after the last, stopping at such a look once
+        ``clock()`` passes ``deadline``; (steps taken, the Divergence or None). A trip anywhere in a
+        chunk steps it again the per-step way, which finds and reports it as ever."""
+        sim, cfg, state, limits = self.sim, self.config, self.state, guard.limits
+        cfg[C_MODE], cfg[C_TASK], cfg[C_UNTIL_DECIDED], cfg[C_FLIGHT] = MODE_EPISODE, TASK_NONE, 0, 0
+        cfg[C_GUARD_EVERY], cfg[C_GUARD_LAST] = every, n - 1
+        state[S_MAX_SPEED], state[S_MAX_KINETIC], state[S_STRAIN_LIMIT] = (
+            limits.max_speed, limits.max_kinetic_energy, limits.max_strain)
+        state[S_LAST_STRAIN], state[S_LAST_PENETRATION] = guard.last_strain, guard.last_penetration
+        self._sync_in(follow_profile)
+        done = 0
+        while done < n:
+            if follow_profile:
+                sim._apply_goal_writes()
+            self._refresh()
+            k = min(n - done, self._chunk_limit(follow_profile, LONG_CHUNK_STEPS))
+            if done + k < n and k > every:
+                k -= (done + k) % every  # end on a look, where the deadline is looked at
+            cfg[C_BASE_INDEX] = done
+            self._begin()
+            event = self._run(k)
+            looked = (done + k) % every == 0 or done + k == n
+            if event == EVENT_NONE and (self._warned(guard) or (
+                    looked and not state_ok(self._d.qpos, self._d.qvel, limits.max_speed))):
+                event = EVENT_ABORT
+            if event == EVENT_ABORT:
+                self._rewind()
+                self._sync_out()
+                guard.last_strain, guard.last_penetration = float(state[S_LAST_STRAIN]), float(state[S_LAST_PENETRATION])
+                end = done + k
+                while done < end:
+                    block = min(every - done % every, end - done)
+                    sim._step_each(block, follow_profile)
+                    done += block
+                    if done % every == 0 or done == n:
+                        divergence = guard.check(int(round(sim.time / float(self._m.opt.timestep))))
+                        if divergence is not None:
+                            return done, divergence
+                self._sync_in(follow_profile)
+                continue
+            done += k
+            if looked:
+                guard.last_strain, guard.last_penetration = float(state[S_LAST_STRAIN]), float(state[S_LAST_PENETRATION])
+                if deadline is not None and clock() >= deadline:
+                    break
+        self._sync_out()
+        return done, None
 
     # --- what runs in chunks -------------------------------------------------------------------
     def step(self, n: int, follow_profile: bool) -> None:
@@ -719,7 +791,7 @@ class ChunkStepper:
             if follow_profile:
                 sim._apply_goal_writes()
             self._refresh()
-            k = min(left, self._chunk_limit(follow_profile))
+            k = min(left, self._chunk_limit(follow_profile, LONG_CHUNK_STEPS))
             if self.config[C_N_GENERAL]:
                 self.prev_com[:] = self._d.subtree_com
                 self.prev_cvel[:] = self._d.cvel
@@ -761,6 +833,7 @@ class ChunkStepper:
         steps in all; ``task_code`` (TASK_*) says which read-outs its task takes."""
         sim, task, guard, cfg, state = self.sim, episode.task, episode.guard, self.config, self.state
         cfg[C_MODE], cfg[C_TASK], cfg[C_UNTIL_DECIDED] = MODE_EPISODE, task_code, int(until_decided)
+        cfg[C_GUARD_EVERY], cfg[C_GUARD_LAST] = 1, -1
         limits = guard.limits
         state[S_MAX_SPEED], state[S_MAX_KINETIC], state[S_STRAIN_LIMIT] = (
             limits.max_speed, limits.max_kinetic_energy, limits.max_strain)
@@ -786,7 +859,8 @@ class ChunkStepper:
             cfg[C_BASE_INDEX] = episode.steps
             self._begin()
             event = self._run(k)
-            if event == EVENT_NONE and (self._warned() or not state_ok(self._d.qpos, self._d.qvel, limits.max_speed)):
+            if event == EVENT_NONE and (self._warned(guard) or not state_ok(self._d.qpos, self._d.qvel,
+                                                                              limits.max_speed)):
                 event = EVENT_ABORT
             if event == EVENT_ABORT:
                 # a guard trip somewhere in the chunk: the per-step loop takes it again and reports it

@@ -214,6 +214,17 @@ class LiveSimulation:
         GUARD_EVERY_STEPS, stopping early once the clock passes ``deadline``; (steps taken, the
         divergence, which has run the policy, or None)."""
         sim, profile, guard = self._sim, self.profile, self._guard
+        stepper = sim.chunk_stepper()
+        if stepper is not None:
+            done, divergence = stepper.guarded_steps(n, profile is not None, guard, GUARD_EVERY_STEPS, deadline,
+                                                     self._clock)
+            self.stepped_s += done * self.dt
+            if divergence is not None:
+                self._diverge(divergence)
+                return done, divergence
+            if profile is not None and sim.time >= profile.end_s - 1e-12:
+                self._finish_profile(True, self._profile_report(profile))
+            return done, None
         done = 0
         while done < n:
             k = min(GUARD_EVERY_STEPS, n - done)

@@ -392,6 +392,10 @@ class Simulation:
         if stepper is not None:
             stepper.step(n, follow_profile)
             return
+        self._step_each(n, follow_profile)
+
+    def _step_each(self, n: int, follow_profile: bool) -> None:
+        """``step``, a Python call per step (the reference the chunks of ``sim.chunks`` match)."""
         for _ in range(n):
             if follow_profile:
                 self.apply_profile()

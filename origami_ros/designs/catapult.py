@@ -260,6 +260,17 @@ def _pivot(side: float) -> np.ndarray:
     return crease - BASKET_M * UP_DIR
 
 
+# where _ball_start samples each fan triangle: corner 0 + u (corner k - corner 0) + v (corner k+1 - corner 0)
+# on a 41 x 41 grid with u + v <= 1, (S,) each (made once: the grid is the same every call)
+_FAN_U, _FAN_V = np.meshgrid(np.linspace(0, 1, 41), np.linspace(0, 1, 41))
+_FAN_U, _FAN_V = _FAN_U[(_FAN_U + _FAN_V) <= 1.0], _FAN_V[(_FAN_U + _FAN_V) <= 1.0]
+# the sphere's height steps by this (m) until it clears the panels
+_BALL_RISE_M = 0.0005
+# a squared distance (m^2) this far from the clearance squared decides a sample's side for certain:
+# 1e-15 is about 1e-11 of the clearance squared, where float64 round-off is below 1e-19
+_SURE_M2 = 1e-15
+
+
 def _ball_start(v1, tip, panel_corners) -> tuple[float, float, float]:
     """Sphere centre above the arm crease at BALL_AT_ARM_FRACTION, raised until it clears every
     panel by BALL_CLEARANCE_M (a deep trough holds the sphere higher than a shallow one).
@@ -267,22 +278,53 @@ def _ball_start(v1, tip, panel_corners) -> tuple[float, float, float]:
     panel_corners: per panel, its key points' start positions (m); each polygon is sampled as a
     fan of triangles, which covers it (and for a non-convex panel a little more: conservative).
     """
-    u, v = np.meshgrid(np.linspace(0, 1, 41), np.linspace(0, 1, 41))
-    keep = (u + v) <= 1.0
-    u, v = u[keep][:, None], v[keep][:, None]
-    samples = []
-    for corners in panel_corners:
-        c = np.asarray(corners, dtype=float)
-        for k in range(1, len(c) - 1):
-            samples.append(c[0] + u * (c[k] - c[0]) + v * (c[k + 1] - c[0]))
-    surface = np.concatenate(samples)
+    # every fan triangle's corner 0 and its two edge vectors (F, 3), sampled all at once, one
+    # coordinate at a time, with the same arithmetic per sample as one triangle at a time
+    fans = [(c[0], c[k] - c[0], c[k + 1] - c[0]) for c in (np.asarray(p, dtype=float) for p in panel_corners)
+            for k in range(1, len(c) - 1)]
+    origin, edge_u, edge_v = (np.array(part) for part in zip(*fans))
+
+    def coordinate(j: int) -> np.ndarray:
+        """(F * S,) coordinate j of every sample, triangle by triangle."""
+        return (origin[:, j, None] + _FAN_U * edge_u[:, j, None] + _FAN_V * edge_v[:, j, None]).reshape(-1)
+
     v1, tip = np.asarray(v1, dtype=float), np.asarray(tip, dtype=float)
     centre = v1 + BALL_AT_ARM_FRACTION * (tip - v1)
     clearance = BALL_RADIUS_M + BALL_CLEARANCE_M
     # the sphere only rises, so samples already a clearance away sideways can never hold it: dropping
     # them keeps the answer and makes the search about 8x cheaper (it ran on every evaluation)
-    offset = surface[:, :2] - centre[:2]
-    surface = surface[np.sqrt(offset[:, 0] ** 2 + offset[:, 1] ** 2) < clearance]
-    while len(surface) and np.min(np.linalg.norm(surface - centre, axis=1)) < clearance:
-        centre[2] += 0.0005
-    return (0.0, float(centre[1]), float(centre[2]))
+    x, y = coordinate(0), coordinate(1)
+    sideways2 = (x - centre[0]) ** 2 + (y - centre[1]) ** 2
+    keep = np.sqrt(sideways2) < clearance
+    surface = np.stack([x[keep], y[keep], coordinate(2)[keep]], axis=1)
+    sideways2 = sideways2[keep]
+    # The rise is the first height of the sequence z, z + rise, ... at which no sample is within the
+    # clearance: ``_holds`` asked at every height. Sample i surely holds the sphere while its height
+    # differs from the centre's by less than sqrt(clearance^2 - sideways^2 - _SURE_M2), so heights
+    # inside the union of those intervals are stepped over without asking; every other height is
+    # asked exactly as before, so the answer is the same to the bit.
+    reach2 = clearance * clearance - sideways2 - _SURE_M2
+    sure = reach2 > 0.0
+    half = np.sqrt(reach2[sure])
+    lows, highs = surface[sure, 2] - half, surface[sure, 2] + half
+    order = np.argsort(lows)
+    lows, reach_to = lows[order], np.maximum.accumulate(highs[order])
+    # merged into disjoint open intervals: a new one starts where a low lies past all highs before it
+    first = np.append(True, lows[1:] >= reach_to[:-1])
+    starts, ends = lows[first].tolist(), reach_to[np.append(first[1:], True)].tolist()
+    z = float(centre[2])
+    at = 0
+    while len(surface):
+        while at < len(ends) and ends[at] <= z:
+            at += 1
+        surely_held = at < len(ends) and starts[at] < z
+        if not surely_held and not _holds(surface, centre[:2], z, clearance):
+            break
+        z += _BALL_RISE_M
+    return (0.0, float(centre[1]), z)
+
+
+def _holds(surface: np.ndarray, centre_xy: np.ndarray, z: float, clearance: float) -> bool:
+    """Whether a sample of surface (S, 3), m, lies within clearance (m) of the centre (x, y, z)."""
+    centre = np.array([centre_xy[0], centre_xy[1], z])
+    return bool(np.min(np.linalg.norm(surface - centre, axis=1)) < clearance)

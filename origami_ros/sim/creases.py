@@ -156,6 +156,17 @@ def fold_angles_and_gradients(x: np.ndarray, vertices: np.ndarray) -> tuple[np.n
     return rho, np.stack([g_i, g_j, g_k, g_l], axis=1)
 
 
+def _world_axes_of(joint_axes: np.ndarray) -> list[list[int]]:
+    """Per joint, the world axes (0 x, 1 y, 2 z) its axis (J, 3) equals by ``np.allclose``'s test.
+
+    np.allclose's own formula (default rtol, atol, NaN unequal) for all joints and axes in one go:
+    called per joint and axis it cost most of the crease set-up (about 1.5 ms a catapult design)."""
+    x, y = np.asarray(joint_axes, dtype=float)[:, None, :], np.eye(3)[None]
+    with np.errstate(invalid="ignore"):
+        close = ((np.abs(x - y) <= 1e-08 + 1e-05 * np.abs(y)) & np.isfinite(y)) | (x == y)
+    return [np.flatnonzero(row).tolist() for row in close.all(axis=2)]
+
+
 class CreaseForces:
     """Computes and applies the crease forces of one Simulation each step."""
 
@@ -167,12 +178,11 @@ class CreaseForces:
         # bodies that slide along world axes map forces to dofs directly; others go through mj_applyFT
         self._slide_dofs = np.full((len(self.body_ids), 3), -1, dtype=int)
         self._general: list[int] = []
-        axes = np.eye(3)
+        along = _world_axes_of(model.jnt_axis)
         for v, body in enumerate(self.body_ids):
             direct = model.body_parentid[body] == 0
             for jnt in range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body]):
-                axis = model.jnt_axis[jnt]
-                hit = [a for a in range(3) if np.allclose(axis, axes[a])]
+                hit = along[jnt]
                 if model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_SLIDE or not hit:
                     direct = False
                     break

@@ -310,8 +310,8 @@ def _ball_start(v1, tip, panel_corners) -> tuple[float, float, float]:
     order = np.argsort(lows)
     lows, reach_to = lows[order], np.maximum.accumulate(highs[order])
     # merged into disjoint open intervals: a new one starts where a low lies past all highs before it
-    first = np.append(True, lows[1:] >= reach_to[:-1])
-    starts, ends = lows[first].tolist(), reach_to[np.append(first[1:], True)].tolist()
+    first = np.append(True, lows[1:] >= reach_to[:-1])[:len(lows)]
+    starts, ends = lows[first].tolist(), reach_to[np.append(first[1:], True)[:len(lows)]].tolist()
     z = float(centre[2])
     at = 0
     while len(surface):

@@ -9,6 +9,7 @@ at exactly the key points of their shared crease.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ import triangle as tr
 
 from ..pattern.errors import PatternError, Problem
 from ..pattern.types import CreasePattern
-from ..pattern.geometry import COLLINEAR_SIN, PERTURB_FRACTION, diameter, points_in_polygon
+from ..pattern.geometry import COLLINEAR_SIN, PERTURB_FRACTION, diameter, isclose_default, points_in_polygon
 from ..pattern.panels import Panel, detect_panels
 
 
@@ -92,7 +93,16 @@ def perturb_collinear(polygon: np.ndarray) -> np.ndarray:
     out = polygon.copy()
     n = len(polygon)
     size = diameter(polygon)
+    pts = polygon.tolist()
     for k in range(n):
+        (px, py), (hx, hy), (nx, ny) = pts[k - 1], pts[k], pts[(k + 1) % n]
+        ax, ay, bx, by = hx - px, hy - py, nx - hx, ny - hy
+        # surely not straight: skip the numpy form below, which cost most of the meshing besides
+        # triangle itself (the cross is its own to the bit; the norms are np.linalg.norm's within a
+        # few ulp, allowed for a millionfold)
+        norms = math.sqrt(ax * ax + ay * ay) * math.sqrt(bx * bx + by * by)
+        if abs(ax * by - ay * bx) > COLLINEAR_SIN * norms * (1.0 + 1e-9):
+            continue
         prev, here, nxt = polygon[k - 1], polygon[k], polygon[(k + 1) % n]
         a, b = here - prev, nxt - here
         cross = a[0] * b[1] - a[1] * b[0]
@@ -129,7 +139,7 @@ def _triangulate_panel(panel: Panel, flat: np.ndarray, refinement: Refinement | 
         result = tr.triangulate({"vertices": vertices, "segments": segments}, switches)
         tris = np.asarray(result.get("triangles", np.zeros((0, 3))), dtype=np.int64)
         verts = np.asarray(result["vertices"], dtype=float)
-    if len(verts) < n or not np.allclose(verts[:n], nudged):
+    if len(verts) < n or not isclose_default(verts[:n], nudged).all():  # np.allclose
         raise PatternError(Problem(f"panel '{panel.name}'", "the triangulator moved its key points; "
                                                            "the panel outline is not a simple polygon",
                                    (("panel", panel.name),)))

@@ -64,6 +64,16 @@ RIGHT_ANGLE_RAD = 1e-3
 # Sets up to this size are searched pair by pair (a 64 x 64 matrix is cheaper than a grid; most panels
 # have a handful of key points); larger ones through the convex hull or the grid of ``near_pairs``.
 SMALL_SET = 64
+# Up to this many segments or points, plain Python floats beat numpy's per-call overhead (a panel's
+# outline has 3 to 6); above it the vectorised paths win.
+SCALAR_SET = 12
+
+
+def isclose_default(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """np.isclose(x, y) with its default tolerances (rtol 1e-5, atol 1e-8, NaN unequal), elementwise
+    with broadcasting: its own formula without its argument handling, which cost 50 us a call."""
+    with np.errstate(invalid="ignore"):
+        return ((np.abs(x - y) <= 1e-08 + 1e-05 * np.abs(y)) & np.isfinite(y)) | (x == y)
 
 
 def signed_area(polygon: np.ndarray) -> float:
@@ -109,6 +119,12 @@ def diameter(points: np.ndarray) -> float:
     boundary would take 1.6 GB.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
+    if len(points) <= SCALAR_SET:
+        pts = points.tolist()
+        if all(math.isfinite(x) and math.isfinite(y) for x, y in pts):
+            # the all-pairs distances below in plain floats: the same sqrt(dx^2 + dy^2) per pair
+            return max((math.sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]))
+                        for k, a in enumerate(pts) for b in pts[k + 1:]), default=0.0)
     if len(points) <= SMALL_SET:
         return float(np.max(np.linalg.norm(points[:, None] - points[None], axis=-1), initial=0.0))
     hull = _convex_hull(points)
@@ -223,6 +239,10 @@ def segment_crossings(starts: np.ndarray, ends: np.ndarray, endpoint_ids: np.nda
     starts = np.asarray(starts, dtype=float).reshape(-1, 2)
     ends = np.asarray(ends, dtype=float).reshape(-1, 2)
     ids = np.asarray(endpoint_ids).reshape(-1, 2)
+    if len(starts) <= SCALAR_SET:
+        a, b = starts.tolist(), ends.tolist()
+        if all(math.isfinite(c) for seg in a + b for c in seg):
+            return _few_segment_crossings(a, b, ids.tolist())
     pairs = near_pairs(starts, ends, ON_LINE_M)
     if not len(pairs):
         return []
@@ -234,6 +254,61 @@ def segment_crossings(starts: np.ndarray, ends: np.ndarray, endpoint_ids: np.nda
     shared = ((ids[i, :, None] == ids[j, None, :]).any(axis=(1, 2)))
     hit, at = segment_intersections(starts[i], ends[i], starts[j], ends[j], shared)
     return [(int(a), int(b), p) for a, b, p in zip(i[hit], j[hit], at[hit])]
+
+
+def _few_segment_crossings(starts: list, ends: list, ids: list) -> list[tuple[int, int, np.ndarray]]:
+    """``segment_crossings`` for a few finite segments (lists of [x, y] and [id, id]) in plain floats.
+
+    The same pairs, box test and arithmetic as ``segment_intersections``, operation for operation
+    (every +, -, *, / and sqrt of float64 rounds alike in numpy and Python), so the same hits and
+    points to the bit; numpy's per-call overhead on a panel's 3 to 6 edges cost 20 times the work.
+    """
+    out = []
+    m = len(starts)
+    boxes = [(min(p[0], q[0]) - ON_LINE_M, min(p[1], q[1]) - ON_LINE_M, max(p[0], q[0]) + ON_LINE_M,
+              max(p[1], q[1]) + ON_LINE_M) for p, q in zip(starts, ends)]
+    for i in range(m):
+        bi = boxes[i]
+        for j in range(i + 1, m):
+            bj = boxes[j]
+            if not (bi[0] <= bj[2] and bi[1] <= bj[3] and bj[0] <= bi[2] and bj[1] <= bi[3]):
+                continue
+            shared = ids[i][0] in ids[j] or ids[i][1] in ids[j]
+            point = _pair_intersection(starts[i], ends[i], starts[j], ends[j], shared)
+            if point is not None:
+                out.append((i, j, np.array(point)))
+    return out
+
+
+def _pair_intersection(p1: list, p2: list, q1: list, q2: list, shared: bool) -> tuple[float, float] | None:
+    """One pair of ``segment_intersections`` in plain floats: the point (x, y), or None for no hit."""
+    r0, r1, s0, s1 = p2[0] - p1[0], p2[1] - p1[1], q2[0] - q1[0], q2[1] - q1[1]
+    qp0, qp1 = q1[0] - p1[0], q1[1] - p1[1]
+    len_r, len_s = math.sqrt(r0 * r0 + r1 * r1), math.sqrt(s0 * s0 + s1 * s1)
+    proper = len_r > ON_LINE_M and len_s > ON_LINE_M
+    if not proper:
+        return None
+    denom = r0 * s1 - r1 * s0
+    scale = max(max(len_r, len_s), 1e-12)
+    parallel = abs(denom) < PARALLEL_SIN * scale * scale
+    if not parallel:
+        t = (qp0 * s1 - qp1 * s0) / denom
+        u = (qp0 * r1 - qp1 * r0) / denom
+        tol_t, tol_u = ON_LINE_M / len_r, ON_LINE_M / len_s
+        inside = -tol_t <= t and t <= 1 + tol_t and -tol_u <= u and u <= 1 + tol_u
+        at_ends = (t <= tol_t or t >= 1 - tol_t) and (u <= tol_u or u >= 1 - tol_u)
+        if inside and not (shared and at_ends):
+            return (p1[0] + t * r0, p1[1] + t * r1)
+        return None
+    rr = len_r * len_r
+    t0 = (qp0 * r0 + qp1 * r1) / rr
+    t1 = ((q2[0] - p1[0]) * r0 + (q2[1] - p1[1]) * r1) / rr
+    lo, hi = max(0.0, min(t0, t1)), min(1.0, max(t0, t1))
+    collinear = abs(qp0 * r1 - qp1 * r0) <= ON_LINE_M * len_r
+    if collinear and (hi - lo) * len_r > ON_LINE_M:
+        mid = 0.5 * (lo + hi)
+        return (p1[0] + mid * r0, p1[1] + mid * r1)
+    return None
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -211,10 +211,11 @@ def _panel_problem(panel: str, what: str, refs: tuple = (), at: tuple[float, flo
 def _shape_problem(polygon: np.ndarray, names: tuple[str, ...], panel: str) -> Problem | None:
     """Zero area or self-intersection of panel's key-point polygon (N, 2); None if it is simple."""
     n = len(polygon)
-    centred = polygon - polygon.mean(axis=0)
-    normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
-    if float(np.max(np.abs(centred @ normal))) <= ON_LINE_M:
-        return _panel_problem(panel, f"has zero area (key points {', '.join(names)} are collinear)")
+    if not _surely_off_any_line(polygon):
+        centred = polygon - polygon.mean(axis=0)
+        normal = np.linalg.svd(centred, full_matrices=False)[2][-1]
+        if float(np.max(np.abs(centred @ normal))) <= ON_LINE_M:
+            return _panel_problem(panel, f"has zero area (key points {', '.join(names)} are collinear)")
     ids = np.array([(k, (k + 1) % n) for k in range(n)])
     hits = segment_crossings(polygon, np.roll(polygon, -1, axis=0), ids)
     if hits:
@@ -227,6 +228,26 @@ def _shape_problem(polygon: np.ndarray, names: tuple[str, ...], panel: str) -> P
     if abs(signed_area(polygon)) <= MIN_AREA_FRACTION * size * size:
         return _panel_problem(panel, f"has zero area (key points {', '.join(names)} are nearly collinear)")
     return None
+
+
+def _surely_off_any_line(polygon: np.ndarray) -> bool:
+    """Whether points (N, 2), m, lie so far from every line that ``_shape_problem``'s SVD test cannot
+    call them collinear, decided from the 2 x 2 scatter matrix in plain floats (the SVD cost more than
+    the rest of a panel's checks).
+
+    The SVD test takes the largest distance from the best-fit line; it is at least the root mean
+    square distance, sqrt(lambda_min / N), lambda_min the scatter's smaller eigenvalue. Asking that
+    to exceed twice ON_LINE_M, with lambda_min's round-off (about 1e-16 of the trace) allowed for a
+    thousandfold, leaves every polygon the test could call collinear to the test itself.
+    """
+    pts = polygon.tolist()
+    n = len(pts)
+    mx, my = sum(p[0] for p in pts) / n, sum(p[1] for p in pts) / n
+    a = sum((p[0] - mx) * (p[0] - mx) for p in pts)
+    b = sum((p[0] - mx) * (p[1] - my) for p in pts)
+    c = sum((p[1] - my) * (p[1] - my) for p in pts)
+    smallest = 0.5 * (a + c) - math.sqrt((0.5 * (a - c)) ** 2 + b * b)
+    return smallest - 1e-13 * (a + c) > n * (2.0 * ON_LINE_M) ** 2
 
 
 @dataclass(frozen=True)

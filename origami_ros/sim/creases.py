@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from ..pattern.fold_order import FoldStages
+from ..pattern.geometry import isclose_default
 from .kernels import crease_step
 from ..model.mjcf import BuiltModel
 from ..pattern.types import CreasePattern
@@ -159,12 +160,10 @@ def fold_angles_and_gradients(x: np.ndarray, vertices: np.ndarray) -> tuple[np.n
 def _world_axes_of(joint_axes: np.ndarray) -> list[list[int]]:
     """Per joint, the world axes (0 x, 1 y, 2 z) its axis (J, 3) equals by ``np.allclose``'s test.
 
-    np.allclose's own formula (default rtol, atol, NaN unequal) for all joints and axes in one go:
-    called per joint and axis it cost most of the crease set-up (about 1.5 ms a catapult design)."""
-    x, y = np.asarray(joint_axes, dtype=float)[:, None, :], np.eye(3)[None]
-    with np.errstate(invalid="ignore"):
-        close = ((np.abs(x - y) <= 1e-08 + 1e-05 * np.abs(y)) & np.isfinite(y)) | (x == y)
-    return [np.flatnonzero(row).tolist() for row in close.all(axis=2)]
+    np.allclose's own test for all joints and axes in one go: called per joint and axis it cost most
+    of the crease set-up (about 1.5 ms a catapult design)."""
+    close = isclose_default(np.asarray(joint_axes, dtype=float)[:, None, :], np.eye(3)[None]).all(axis=2)
+    return [[a for a in range(3) if row[a]] for row in close.tolist()]
 
 
 class CreaseForces:

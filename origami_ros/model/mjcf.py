@@ -135,8 +135,10 @@ def lumped_masses(pattern: CreasePattern, mesh: SheetMesh) -> np.ndarray:
     masses = np.zeros(len(mesh.vertex_names))
     density = pattern.material.areal_density
     for pm in mesh.panels:
-        local = {int(v): k for k, v in enumerate(pm.vertices)}
-        triangles = np.array([[local[int(v)] for v in tri] for tri in pm.triangles], dtype=int).reshape(-1, 3)
+        # the triangles in the panel's own numbering, through one lookup array (not a dict per vertex)
+        local = np.zeros(max(pm.vertices, default=-1) + 1, dtype=int)
+        local[list(pm.vertices)] = np.arange(len(pm.vertices))
+        triangles = local[np.asarray(pm.triangles, dtype=int)].reshape(-1, 3)
         masses[list(pm.vertices)] += panel_masses(mesh.flat[list(pm.vertices)], triangles, density)
     for i, kp in enumerate(pattern.key_points):
         if kp.mass is not None:

@@ -307,7 +307,8 @@ def detect_panels(pattern: CreasePattern, graph: PlanarGraph | None = None) -> t
             area = -area
         lo, hi = polygon.min(axis=0), polygon.max(axis=0)
         near = np.flatnonzero(np.all((graph.points > lo) & (graph.points < hi), axis=1))
-        near = near[~np.isin(near, cycle)]
+        # not np.isin: its set-up cost ten times this filter of a few indices
+        near = np.array([k for k in near.tolist() if k not in cycle], dtype=np.intp)
         inside = [pattern.key_points[k].name for k in near[points_in_polygon(graph.points[near], polygon)]]
         if inside:
             problems.append(_panel_problem(spec.name, f"region {_names(pattern, cycle)} holds key points "

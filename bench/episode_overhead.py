@@ -4,7 +4,8 @@ measured on the same steps in the same run:
 
 - the physics floor: a bare loop of the profile, the task's controller (the balancer's), and
   ``Simulation.step`` (the motors' firmware law, the crease forces and ``mj_step``) over the
-  episode's steps, settling included: nothing a run could leave out;
+  episode's own steps: the settling's from the pose as built, then the episode's from the settled
+  start; nothing a run could leave out;
 - the compiled floor: the same steps in chunks inside MuJoCo (``Simulation.step``: the profile, the
   motors and the crease forces in the compiled callback of ``sim.chunks``), no Python per step;
 - MuJoCo's share of it: the time inside ``mj_step`` in the bare loop, on the same states.
@@ -59,45 +60,67 @@ def timed_episode(make_pattern, until_decided: bool) -> tuple[float, float, int,
     return wall, build_s, settle_steps, report.steps, sim
 
 
-def floor_loop(sim: Simulation, steps: int, time_mj_step: bool) -> float:
-    """CPU s of ``steps`` bare physics steps from the start pose; with time_mj_step, only the time
-    inside mj_step (the clock read around each call then lands outside what is summed)."""
+def _from_as_built(sim: Simulation) -> np.ndarray | None:
+    """Reset ``sim`` to its pose as built (before settling), as ``settle`` starts; the settled start
+    to put back after (None: it has none)."""
+    settled = getattr(sim, "_settled_state", None)
+    sim._settled_state = None
     sim.reset()
+    return settled
+
+
+def floor_loop(sim: Simulation, settle_steps: int, steps: int, time_mj_step: bool) -> float:
+    """CPU s of the bare physics steps of the episode's own two phases: ``settle_steps`` from the pose
+    as built with every target held (the settling), then ``steps`` from the settled start with the
+    profile and controller (the episode). With time_mj_step, only the time inside mj_step (the
+    clock read around each call then lands outside what is summed)."""
     controller = controller_for(sim.pattern)
     m, d = sim.model, sim.data
     inside = 0.0
     start = CLOCK()
-    for _ in range(steps):
-        sim.apply_profile()
-        if controller is not None:
-            controller(sim)
-        sim._drive_motors()
-        if sim.creases is not None:
-            sim.creases.apply(sim.fold_target)
-        if time_mj_step:
-            before = CLOCK()
-            mujoco.mj_step(m, d)
-            inside += CLOCK() - before
+    for phase, count in (("settle", settle_steps), ("episode", steps)):
+        if phase == "settle":
+            settled = _from_as_built(sim)
         else:
-            mujoco.mj_step(m, d)
+            sim._settled_state = settled
+            sim.reset()
+        for _ in range(count):
+            if phase == "episode":
+                sim.apply_profile()
+                if controller is not None:
+                    controller(sim)
+            sim._drive_motors()
+            if sim.creases is not None:
+                sim.creases.apply(sim.fold_target)
+            if time_mj_step:
+                before = CLOCK()
+                mujoco.mj_step(m, d)
+                inside += CLOCK() - before
+            else:
+                mujoco.mj_step(m, d)
     return inside if time_mj_step else CLOCK() - start
 
 
-def compiled_floor(sim: Simulation, steps: int) -> float:
-    """CPU s of the same steps in chunks inside MuJoCo (``Simulation.step``, which runs the profile,
-    the motors and the crease forces in the compiled callback): the physics with no Python per
-    step; NaN where the model steps the per-step way (a closed-loop controller, RK4, staged folds)."""
+def compiled_floor(sim: Simulation, settle_steps: int, steps: int) -> float:
+    """CPU s of the same two phases in chunks inside MuJoCo (``Simulation.step``, which runs the
+    profile, the motors and the crease forces in the compiled callback): the physics with no Python
+    per step; NaN where the model steps the per-step way (a closed-loop controller, RK4, staged
+    folds)."""
     if controller_for(sim.pattern) is not None or sim.chunk_stepper() is None:
         return float("nan")
-    sim.reset()
     start = CLOCK()
+    settled = _from_as_built(sim)
+    sim.step(settle_steps)
+    sim._settled_state = settled
+    sim.reset()
     sim.step(steps, follow_profile=True)
     return CLOCK() - start
 
 
-def floors(sim: Simulation, steps: int) -> tuple[float, float, float]:
+def floors(sim: Simulation, settle_steps: int, steps: int) -> tuple[float, float, float]:
     """(CPU s of the bare physics loop, of which inside mj_step s, of the compiled floor)."""
-    return floor_loop(sim, steps, False), floor_loop(sim, steps, True), compiled_floor(sim, steps)
+    return (floor_loop(sim, settle_steps, steps, False), floor_loop(sim, settle_steps, steps, True),
+            compiled_floor(sim, settle_steps, steps))
 
 
 def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
@@ -106,7 +129,7 @@ def measure(make_pattern, until_decided: bool, repeats: int) -> dict:
     for _ in range(repeats):
         wall, build, settle_steps, steps, sim = timed_episode(make_pattern, until_decided)
         total = settle_steps + steps
-        physics, inside, compiled = floors(sim, total)
+        physics, inside, compiled = floors(sim, settle_steps, steps)
         runs.append((wall, build, physics, inside, compiled))
     wall, build, physics, inside, compiled = (min(column) for column in zip(*runs))
     return {"wall": wall, "build": build, "steps": total, "physics": physics, "mujoco": inside,

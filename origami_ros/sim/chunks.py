@@ -615,6 +615,7 @@ class ChunkStepper:
         self.state[S_TIMESTEP] = m.opt.timestep
         self._profiles = None
         self._crease_arrays = None
+        self._watched: tuple[tuple[int, float, int], ...] = ()
         self._slot = -1
 
     # --- the context ---------------------------------------------------------------------------
@@ -684,6 +685,39 @@ class ChunkStepper:
             creases.last_damping_power = float(state[S_POWER])
 
     # --- chunks --------------------------------------------------------------------------------
+    def _watch(self, geoms, tops, low_too: bool) -> None:
+        """Watch these object geoms (ids) for reaching the ground: below ``tops`` (their
+        ``Simulation.ground_reach_z``, m) they may touch it, which stops the run inside a chunk.
+        low_too: watch one that is that low already (a throw decided at its first touch), else
+        leave it out (a settling counts only objects that come down)."""
+        m, d = self._m, self._d
+        watched = []
+        for geom, top in zip(geoms, tops):
+            if not low_too and d.geom_xpos[geom, 2] <= top:
+                continue
+            body = int(m.geom_bodyid[geom])
+            joint = int(m.body_jntadr[body])
+            if m.body_jntnum[body] == 1 and m.jnt_type[joint] == mujoco.mjtJoint.mjJNT_FREE:
+                watched.append((int(geom), float(top), int(m.jnt_dofadr[joint]) + 2))
+        self._watched = tuple(watched)
+
+    def _ground_limit(self, most: int) -> int:
+        """Steps (at most ``most``) before a watched object could reach the ground, falling under
+        gravity alone from its present height and speed: a chunk that ends about there rewinds few
+        steps when the object does touch (a cost only: events are found exactly however far off)."""
+        d, step_s = self._d, float(self._m.opt.timestep)
+        g = max(-float(self._m.opt.gravity[2]), 0.0)
+        limit = most
+        for geom, top, vz in self._watched:
+            drop = float(d.geom_xpos[geom, 2]) - top
+            if drop <= 0.0:
+                return 1
+            speed = max(-float(d.qvel[vz]), 0.0)
+            fall_s = drop / speed if g == 0.0 else (math.sqrt(speed * speed + 2.0 * g * drop) - speed) / g
+            if math.isfinite(fall_s):
+                limit = min(limit, int(fall_s / step_s) + 1)
+        return max(1, limit)
+
     def _begin(self) -> None:
         """Take what a rewind returns to: the state, the callback's own state, the warnings."""
         d = self._d
@@ -808,13 +842,15 @@ class ChunkStepper:
         cfg[C_HOLD_STEPS], cfg[C_GROUND], cfg[C_GROUNDED_AT_START] = hold_steps, ground, grounded_at_start
         self._put(A_SETTLE_GEOMS, np.ascontiguousarray(objects, dtype=np.int64))
         self._put(A_SETTLE_TOPS, np.ascontiguousarray(tops, dtype=float))
+        self._watch(objects, tops, False)
         state[S_QUIET_ENERGY] = quiet_energy_j
         state[S_QUIET] = 0.0
         self._sync_in(False)
         steps, fell = 0, False
         while steps < max_steps and state[S_QUIET] < hold_steps:
             self._refresh()
-            k = min(max_steps - steps, hold_steps - int(state[S_QUIET]), self._chunk_limit(False))
+            k = min(max_steps - steps, hold_steps - int(state[S_QUIET]), self._chunk_limit(False),
+                    self._ground_limit(CHUNK_STEPS))
             self._begin()
             if self._run(k) == EVENT_FELL:
                 at = int(state[S_EVENT_AT])
@@ -845,8 +881,11 @@ class ChunkStepper:
         if task_code in (TASK_OBJECT, TASK_THROW):
             cfg[C_BODY], cfg[C_GEOM], cfg[C_GROUND] = task._body, task._geom, task._ground
             state[S_START_Z], state[S_LAUNCH_HEIGHT] = task.start[2], launch_height_m
+        self._watch((), (), False)
         if task_code == TASK_THROW:
             state[S_GIVE_UP], state[S_REACH_Z] = task._give_up_s, task._ground_reach_z
+            if until_decided:
+                self._watch((task._geom,), (task._ground_reach_z,), True)
         follow = episode.follow_profile
         self._sync_in(follow)
         self._episode_in(episode, task_code)
@@ -855,7 +894,7 @@ class ChunkStepper:
             if follow:
                 sim._apply_goal_writes()
             self._refresh()
-            k = min(steps - episode.steps, self._chunk_limit(follow))
+            k = min(steps - episode.steps, self._chunk_limit(follow), self._ground_limit(CHUNK_STEPS))
             cfg[C_BASE_INDEX] = episode.steps
             self._begin()
             event = self._run(k)

@@ -144,7 +144,7 @@ def _struct_layout(name: str) -> tuple[dict, int, int]:
 
 # the mjData fields the callback reads through the struct: what changes address or value each step
 _DATA_FIELDS = ("ncon", "nefc", "time", "contact", "efc_type", "efc_pos")
-_CONTACT_FIELDS = ("dist", "geom1", "geom2", "geom")
+_CONTACT_FIELDS = ("dist", "geom1", "geom2", "geom", "flex")
 
 
 @lru_cache(maxsize=1)
@@ -199,26 +199,29 @@ def available() -> bool:
  A_DOF_PARENT, A_FORCES, A_DXL_ACT, A_DXL_GAIN, A_DXL_QPOS, A_GOAL, A_PIECE_START, A_C0, A_C1, A_C2,
  A_DESIRED, A_DIRECT_ACT, A_DIRECT_TIMES, A_DIRECT_VALUES, A_DIRECT_COUNTS, A_DIRECT_OUT, A_FOLD_TIMES,
  A_FOLD_VALUES, A_FOLD_COUNTS, A_FOLD_OUT, A_INVERSE_REST, A_SETTLE_GEOMS, A_SETTLE_TOPS, A_CONFIG,
- A_BALLS, A_REST_NOW) = range(54)
-N_ARRAYS = 54
+ A_BALLS, A_REST_NOW, A_TOP_IDS, A_LEVER_IDS, A_LEVER_DIRECT, A_DIRECT_LO, A_DIRECT_HI, A_PREV_XPOS,
+ A_PREV_XIPOS) = range(61)
+N_ARRAYS = 61
 
 # integers (the config array)
 (C_MODE, C_HAS_CREASES, C_HAS_LINES, C_UNTARGETED, C_N_GENERAL, C_FOLLOW_PROFILE, C_FOLD_SCHEDULED,
  C_N_DIRECT, C_DIRECT_WIDTH, C_FOLD_WIDTH, C_HOLDING, C_N_MOTORS, C_TASK, C_BODY, C_GEOM, C_GROUND,
  C_UNTIL_DECIDED, C_FLIGHT, C_FLIGHT_QPOS, C_FLIGHT_EVERY, C_BASE_INDEX, C_GROUNDED_AT_START,
  C_HOLD_STEPS, C_OFF_NCON, C_OFF_NEFC, C_OFF_TIME, C_OFF_CONTACT, C_OFF_EFC_TYPE, C_OFF_EFC_POS,
- C_CONTACT_SIZE, C_CON_DIST, C_CON_GEOM1, C_CON_GEOM2, C_CON_GEOM, C_GUARD_EVERY, C_GUARD_LAST) = range(36)
-N_CONFIG = 36
+ C_CONTACT_SIZE, C_CON_DIST, C_CON_GEOM1, C_CON_GEOM2, C_CON_GEOM, C_GUARD_EVERY, C_GUARD_LAST, C_CON_FLEX,
+ C_CONTROLLER, C_BALL_BODY, C_BALL_ROOT, C_KEEP_PREVIOUS) = range(41)
+N_CONFIG = 41
 
 # floats (the state array, part of the block a chunk rewinds)
 (S_STEP, S_DONE, S_EVENT, S_EVENT_AT, S_FOLD_TARGET, S_PROFILE_START, S_TIMESTEP, S_POWER, S_MAX_SPEED,
  S_MAX_KINETIC, S_STRAIN_LIMIT, S_MAX_STRAIN, S_MAX_PENETRATION, S_LAST_STRAIN, S_LAST_PENETRATION,
  S_MAX_HEIGHT, S_START_Z, S_LAUNCHED, S_LANDED, S_LANDED_X, S_LANDED_Y, S_LANDED_Z, S_THROWN, S_GIVE_UP,
- S_REACH_Z, S_LAUNCH_HEIGHT, S_MAX_EXTENT, S_QUIET, S_QUIET_ENERGY, S_TOUCHING) = range(30)
-N_STATE = 30
+ S_REACH_Z, S_LAUNCH_HEIGHT, S_MAX_EXTENT, S_QUIET, S_QUIET_ENERGY, S_TOUCHING, S_KP, S_KD, S_MAX_SLOPE,
+ S_ON_TOP) = range(34)
+N_STATE = 34
 
 MODE_STEP, MODE_SETTLE, MODE_EPISODE = 0, 1, 2
-TASK_NONE, TASK_OBJECT, TASK_THROW, TASK_FOLD = 0, 1, 2, 3
+TASK_NONE, TASK_OBJECT, TASK_THROW, TASK_FOLD, TASK_BALANCE = 0, 1, 2, 3, 4
 # what stopped a chunk: nothing; a guard trip or warning (step it again the per-step way); the run
 # decided, the settling fell or came to rest, a flight to look at, after step S_EVENT_AT
 EVENT_NONE, EVENT_ABORT, EVENT_DECIDED, EVENT_FELL, EVENT_SETTLED, EVENT_FLIGHT = range(6)
@@ -275,8 +278,9 @@ def _stop(state, event, at):
 
 @njit(cache=True)
 def _pre_step(ctx, cfg, state, time):
-    """Step k's own work, as ``Simulation.step`` does it before ``mj_step``: the profile's targets,
-    the motors' P law, the crease forces."""
+    """Step k's own work, as ``Episode.step`` does it before ``mj_step``: the profile's targets, the
+    balance controller, the motors' P law, the crease forces; False when the controller's targets
+    are not finite."""
     ctrl = _f64(ctx, A_CTRL)
     if cfg[C_FOLLOW_PROFILE]:
         at = time - state[S_PROFILE_START]
@@ -295,6 +299,8 @@ def _pre_step(ctx, cfg, state, time):
             interp_into(out, at, _f64_rows(ctx, A_FOLD_TIMES, width), _f64_rows(ctx, A_FOLD_VALUES, width),
                         _i64(ctx, A_FOLD_COUNTS))
             state[S_FOLD_TARGET] = out[0]
+    if cfg[C_CONTROLLER] and not _balance(ctx, cfg, state, ctrl):
+        return False
     qpos, qvel = _f64(ctx, A_QPOS), _f64(ctx, A_QVEL)
     if cfg[C_N_MOTORS]:
         if cfg[C_HOLDING]:
@@ -304,9 +310,64 @@ def _pre_step(ctx, cfg, state, time):
             _quadratic_into(desired, time, _f64(ctx, A_PIECE_START), _f64(ctx, A_C0), _f64(ctx, A_C1),
                             _f64(ctx, A_C2))
         pwm_into(ctrl, _i64(ctx, A_DXL_ACT), _f64(ctx, A_DXL_GAIN), desired, qpos, _i64(ctx, A_DXL_QPOS))
-    if not cfg[C_HAS_CREASES]:
-        return
-    qfrc = _f64(ctx, A_QFRC)
+    if cfg[C_HAS_CREASES]:
+        _creases(ctx, cfg, state)
+    if cfg[C_KEEP_PREVIOUS]:
+        # the next step's controller and crease forces read this step's forward pass, as the
+        # per-step loop does
+        _f64_rows(ctx, A_PREV_SUBTREE_COM, 3)[:] = _f64_rows(ctx, A_SUBTREE_COM, 3)
+        _f64_rows(ctx, A_PREV_CVEL, 6)[:] = _f64_rows(ctx, A_CVEL, 6)
+        _f64_rows(ctx, A_PREV_CDOF, 6)[:] = _f64_rows(ctx, A_CDOF, 6)
+        _f64_rows(ctx, A_PREV_XPOS, 3)[:] = _f64_rows(ctx, A_XPOS, 3)
+        _f64_rows(ctx, A_PREV_XIPOS, 3)[:] = _f64_rows(ctx, A_XIPOS, 3)
+    return True
+
+
+@njit(cache=True)
+def _balance(ctx, cfg, state, ctrl):
+    """``controllers.BalanceController`` on the poses and velocities the per-step loop hands it (the
+    previous step's forward pass), term for term; False when a target is not finite (the per-step
+    loop's ``set_targets`` refuses it: the chunk steps again that way)."""
+    xpos, xipos = _f64_rows(ctx, A_PREV_XPOS, 3), _f64_rows(ctx, A_PREV_XIPOS, 3)
+    com, cvel = _f64_rows(ctx, A_PREV_SUBTREE_COM, 3), _f64_rows(ctx, A_PREV_CVEL, 6)
+    top = _i64(ctx, A_TOP_IDS)
+    c0, c1 = xpos[top[0], 0], xpos[top[0], 1]
+    for i in range(1, top.shape[0]):  # numpy's mean over rows: a running sum, then the division
+        c0 += xpos[top[i], 0]
+        c1 += xpos[top[i], 1]
+    c0, c1 = c0 / top.shape[0], c1 / top.shape[0]
+    ball, root = cfg[C_BALL_BODY], cfg[C_BALL_ROOT]
+    o0, o1 = xpos[ball, 0] - c0, xpos[ball, 1] - c1
+    # mj_objectVelocity (world frame): cvel's linear part moved from the tree's centre of mass
+    d0, d1, d2 = xipos[ball, 0] - com[root, 0], xipos[ball, 1] - com[root, 1], xipos[ball, 2] - com[root, 2]
+    w0, w1, w2 = cvel[ball, 0], cvel[ball, 1], cvel[ball, 2]
+    v0 = cvel[ball, 3] - (d1 * w2 - d2 * w1)
+    v1 = cvel[ball, 4] - (d2 * w0 - d0 * w2)
+    s0 = state[S_KP] * o0 + state[S_KD] * v0
+    s1 = state[S_KP] * o1 + state[S_KD] * v1
+    norm = math.sqrt(s0 * s0 + s1 * s1)
+    if norm > state[S_MAX_SLOPE]:
+        scale = state[S_MAX_SLOPE] / norm
+        s0, s1 = s0 * scale, s1 * scale
+    act, lo, hi = _i64(ctx, A_DIRECT_ACT), _f64(ctx, A_DIRECT_LO), _f64(ctx, A_DIRECT_HI)
+    values = _f64(ctx, A_DIRECT_OUT)
+    for j in range(act.shape[0]):
+        values[j] = ctrl[act[j]]
+    levers, slots = _i64(ctx, A_LEVER_IDS), _i64(ctx, A_LEVER_DIRECT)
+    for i in range(levers.shape[0]):
+        lever = levers[i]
+        values[slots[i]] += (xpos[lever, 0] - c0) * s0 + (xpos[lever, 1] - c1) * s1
+    for j in range(act.shape[0]):
+        if not math.isfinite(values[j]):
+            return False
+        ctrl[act[j]] = min(max(values[j], lo[j]), hi[j])
+    return True
+
+
+@njit(cache=True)
+def _creases(ctx, cfg, state):
+    """The crease forces into qfrc_applied (``CreaseForces.apply``)."""
+    qfrc, qvel = _f64(ctx, A_QFRC), _f64(ctx, A_QVEL)
     if not cfg[C_HAS_LINES]:
         qfrc[:] = 0.0
         return
@@ -317,9 +378,6 @@ def _pre_step(ctx, cfg, state, time):
         for c in range(rest.shape[0]):
             now[c] = rest[c] if math.isnan(target[c]) else rest[c] + f * (target[c] - rest[c])
         rest = now
-    subtree_com = _f64_rows(ctx, A_SUBTREE_COM, 3)
-    cvel = _f64_rows(ctx, A_CVEL, 6)
-    cdof = _f64_rows(ctx, A_CDOF, 6)
     prev_com = _f64_rows(ctx, A_PREV_SUBTREE_COM, 3)
     prev_cvel = _f64_rows(ctx, A_PREV_CVEL, 6)
     prev_cdof = _f64_rows(ctx, A_PREV_CDOF, 6)
@@ -328,17 +386,12 @@ def _pre_step(ctx, cfg, state, time):
         _f64(ctx, A_WEIGHTS), _f64(ctx, A_DAMPERS), rest, _f64(ctx, A_LAST), _i64_rows(ctx, A_SLIDE_DOFS, 3),
         _i64(ctx, A_GENERAL), _i64(ctx, A_CHAIN_DOF), _i64(ctx, A_ROOTS), prev_com, _f64_rows(ctx, A_XIPOS, 3),
         prev_cvel, prev_cdof, _i64(ctx, A_DOF_PARENT), qfrc, _f64_rows(ctx, A_FORCES, 3))
-    if cfg[C_N_GENERAL]:
-        # the next step's forces read this step's forward pass, as the per-step loop does
-        prev_com[:] = subtree_com
-        prev_cvel[:] = cvel
-        prev_cdof[:] = cdof
 
 
 @njit(cache=True)
-def _touching_ground(data, cfg, geom, ground, margin_check):
-    """Whether a contact of this step pairs ``geom`` with the ground (closer than TOUCHING_M when
-    ``margin_check`` holds, i.e. ``ObjectTask.touching``; at any distance otherwise)."""
+def _touching_ground(data, cfg, geom, ground, closer_than):
+    """Whether a contact of this step closer than ``closer_than`` (m) pairs ``geom`` with the ground
+    (``ObjectTask.touching``'s ground test with TOUCHING_M)."""
     n = _read_i32(data + cfg[C_OFF_NCON])
     if n == 0:
         return False
@@ -347,9 +400,28 @@ def _touching_ground(data, cfg, geom, ground, margin_check):
         row = base + i * size
         g1, g2 = _read_i32(row + cfg[C_CON_GEOM1]), _read_i32(row + cfg[C_CON_GEOM2])
         if ((g1 == geom and g2 == ground) or (g2 == geom and g1 == ground)) \
-                and (not margin_check or _read_f64(row + cfg[C_CON_DIST]) < 1e-4):
+                and _read_f64(row + cfg[C_CON_DIST]) < closer_than:
             return True
     return False
+
+
+@njit(cache=True)
+def _on_sheet_only(data, cfg, geom, ground, closer_than):
+    """``BalanceTask``'s test: a contact of this step closer than ``closer_than`` (m) pairs ``geom``
+    with the sheet (a flex), and none pairs it with the ground."""
+    n = _read_i32(data + cfg[C_OFF_NCON])
+    base, size = _read_i64(data + cfg[C_OFF_CONTACT]), cfg[C_CONTACT_SIZE]
+    sheet = False
+    for i in range(n):
+        row = base + i * size
+        g1, g2 = _read_i32(row + cfg[C_CON_GEOM1]), _read_i32(row + cfg[C_CON_GEOM2])
+        if (g1 != geom and g2 != geom) or not _read_f64(row + cfg[C_CON_DIST]) < closer_than:
+            continue
+        if g1 == ground or g2 == ground:
+            return False
+        if _read_i32(row + cfg[C_CON_FLEX]) >= 0 or _read_i32(row + cfg[C_CON_FLEX] + 4) >= 0:
+            sheet = True
+    return sheet
 
 
 @njit(cache=True)
@@ -408,13 +480,20 @@ def _after_episode_step(ctx, cfg, state, data, k, time):
             if state[S_LAUNCHED] == 0.0 and state[S_MAX_HEIGHT] - state[S_START_Z] > state[S_LAUNCH_HEIGHT]:
                 state[S_LAUNCHED] = 1.0
             if state[S_LANDED] == 0.0 and _f64_rows(ctx, A_GEOM_XPOS, 3)[cfg[C_GEOM], 2] < state[S_REACH_Z] \
-                    and _touching_ground(data, cfg, cfg[C_GEOM], cfg[C_GROUND], True):
+                    and _touching_ground(data, cfg, cfg[C_GEOM], cfg[C_GROUND], state[S_TOUCHING]):
                 state[S_LANDED] = 1.0
                 state[S_LANDED_X], state[S_LANDED_Y], state[S_LANDED_Z] = xpos[body, 0], xpos[body, 1], xpos[body, 2]
                 state[S_THROWN] = state[S_LAUNCHED]
             if cfg[C_UNTIL_DECIDED] and (state[S_LANDED] != 0.0 or (
                     state[S_LAUNCHED] == 0.0 and time + state[S_TIMESTEP] > state[S_GIVE_UP])):
                 _stop(state, EVENT_DECIDED, k)
+    elif task == TASK_BALANCE:
+        xpos = _f64_rows(ctx, A_XPOS, 3)
+        z = xpos[cfg[C_BODY], 2]
+        if z > state[S_MAX_HEIGHT]:
+            state[S_MAX_HEIGHT] = z
+        if _on_sheet_only(data, cfg, cfg[C_GEOM], cfg[C_GROUND], state[S_TOUCHING]):
+            state[S_ON_TOP] += state[S_TIMESTEP]
     elif task == TASK_FOLD:
         extent = vertical_extent(_f64_rows(ctx, A_FLEXVERT, 3))
         if extent > state[S_MAX_EXTENT]:
@@ -497,7 +576,9 @@ def _on_control(data: int) -> None:
     if mode == MODE_EPISODE and k > 0 and not _state_checks(ctx, cfg, state, k):
         return
     time = _read_f64(data + cfg[C_OFF_TIME])
-    _pre_step(ctx, cfg, state, time)
+    if not _pre_step(ctx, cfg, state, time):
+        _stop(state, EVENT_ABORT, k)
+        return
     if mode == MODE_EPISODE:
         _after_episode_step(ctx, cfg, state, data, k, time)
     elif mode == MODE_SETTLE:
@@ -521,6 +602,13 @@ def _install() -> None:
         _installed = True
 
 
+
+
+def controller_ball_body(controller) -> str:
+    """The MuJoCo body of a BalanceController's sphere."""
+    from ..model import names
+
+    return names.object_body(controller.ball)
 
 
 def _steps_within(gap_s: float, step_s: float, most: int) -> int:
@@ -548,7 +636,7 @@ class ChunkStepper:
         creases = sim.creases
         lines = 0 if creases is None else len(creases.table.line)
         nb, nv = m.nbody, m.nv
-        sizes = (N_STATE, lines, 3 * nb, 6 * nb, 6 * nv)
+        sizes = (N_STATE, lines, 3 * nb, 6 * nb, 6 * nv, 3 * nb, 3 * nb)
         self.block = np.zeros(sum(sizes))
         edges = np.cumsum((0,) + sizes)
         self.state = self.block[edges[0]:edges[1]]
@@ -556,6 +644,8 @@ class ChunkStepper:
         self.prev_com = self.block[edges[2]:edges[3]].reshape(nb, 3)
         self.prev_cvel = self.block[edges[3]:edges[4]].reshape(nb, 6)
         self.prev_cdof = self.block[edges[4]:edges[5]].reshape(nv, 6)
+        self.prev_xpos = self.block[edges[5]:edges[6]].reshape(nb, 3)
+        self.prev_xipos = self.block[edges[6]:edges[7]].reshape(nb, 3)
         self._snapshot_block = np.zeros_like(self.block)
         self._integration = mujoco.mjtState.mjSTATE_INTEGRATION
         self._snapshot = np.empty(mujoco.mj_stateSize(m, self._integration))
@@ -573,14 +663,15 @@ class ChunkStepper:
         cfg = self.config
         (cfg[C_OFF_NCON], cfg[C_OFF_NEFC], cfg[C_OFF_TIME], cfg[C_OFF_CONTACT], cfg[C_OFF_EFC_TYPE],
          cfg[C_OFF_EFC_POS], cfg[C_CONTACT_SIZE], cfg[C_CON_DIST], cfg[C_CON_GEOM1], cfg[C_CON_GEOM2],
-         cfg[C_CON_GEOM]) = layout
+         cfg[C_CON_GEOM], cfg[C_CON_FLEX]) = layout
         for index, array in ((A_QPOS, d.qpos), (A_QVEL, d.qvel), (A_CTRL, d.ctrl), (A_QFRC, d.qfrc_applied),
                              (A_XPOS, d.xpos), (A_XIPOS, d.xipos), (A_SUBTREE_COM, d.subtree_com),
                              (A_CVEL, d.cvel), (A_CDOF, d.cdof), (A_ENERGY, d.energy),
                              (A_EDGES, d.flexedge_length), (A_GEOM_XPOS, d.geom_xpos),
                              (A_FLEXVERT, np.asarray(d.flexvert_xpos).reshape(-1, 3)),
                              (A_PREV_SUBTREE_COM, self.prev_com), (A_PREV_CVEL, self.prev_cvel),
-                             (A_PREV_CDOF, self.prev_cdof), (A_STATE, self.state), (A_LAST, self.last),
+                             (A_PREV_CDOF, self.prev_cdof), (A_PREV_XPOS, self.prev_xpos),
+                             (A_PREV_XIPOS, self.prev_xipos), (A_STATE, self.state), (A_LAST, self.last),
                              (A_CONFIG, cfg), (A_DXL_ACT, sim._dxl_act), (A_DXL_GAIN, sim._dxl_gain),
                              (A_DXL_QPOS, sim._dxl_qpos), (A_DESIRED, np.zeros(len(sim._dxl))),
                              (A_DIRECT_ACT, sim._direct_act), (A_DIRECT_OUT, np.zeros(len(sim._direct))),
@@ -613,6 +704,9 @@ class ChunkStepper:
                                  (A_TARGET, creases.table.target)):
                 self._put(index, array)
         self.state[S_TIMESTEP] = m.opt.timestep
+        from .simulation import TOUCHING_M  # (simulation imports this module)
+        self.state[S_TOUCHING] = TOUCHING_M
+        cfg[C_KEEP_PREVIOUS] = int(cfg[C_N_GENERAL] > 0)
         self._profiles = None
         self._crease_arrays = None
         self._watched: tuple[tuple[int, float, int], ...] = ()
@@ -721,14 +815,21 @@ class ChunkStepper:
     def _begin(self) -> None:
         """Take what a rewind returns to: the state, the callback's own state, the warnings."""
         d = self._d
-        if self.config[C_N_GENERAL]:
-            self.prev_com[:] = d.subtree_com
-            self.prev_cvel[:] = d.cvel
-            self.prev_cdof[:] = d.cdof
+        self._take_previous()
         mujoco.mj_getState(self._m, d, self._snapshot, self._integration)
         self._snapshot_block[:] = self.block
         self._snapshot_number[:] = self._warning_number
         self._snapshot_info[:] = self._warning_info
+
+    def _take_previous(self) -> None:
+        """The forward pass a chunk's first step reads as the previous one: MuJoCo's now."""
+        if self.config[C_KEEP_PREVIOUS]:
+            d = self._d
+            self.prev_com[:] = d.subtree_com
+            self.prev_cvel[:] = d.cvel
+            self.prev_cdof[:] = d.cdof
+            self.prev_xpos[:] = d.xpos
+            self.prev_xipos[:] = d.xipos
 
     def _rewind(self) -> None:
         """Back to the chunk's start, the MuJoCo velocities the per-step loop reads first included."""
@@ -737,10 +838,12 @@ class ChunkStepper:
         self.block[:] = self._snapshot_block
         self._warning_number[:] = self._snapshot_number
         self._warning_info[:] = self._snapshot_info
-        if self.config[C_N_GENERAL]:
+        if self.config[C_KEEP_PREVIOUS]:
             d.subtree_com[:] = self.prev_com
             d.cvel[:] = self.prev_cvel
             d.cdof[:] = self.prev_cdof
+            d.xpos[:] = self.prev_xpos
+            d.xipos[:] = self.prev_xipos
 
     def _run(self, n: int) -> int:
         """Step ``n`` steps with the callback on; the event that stopped the callback (EVENT_*)."""
@@ -771,6 +874,7 @@ class ChunkStepper:
         chunk steps it again the per-step way, which finds and reports it as ever."""
         sim, cfg, state, limits = self.sim, self.config, self.state, guard.limits
         cfg[C_MODE], cfg[C_TASK], cfg[C_UNTIL_DECIDED], cfg[C_FLIGHT] = MODE_EPISODE, TASK_NONE, 0, 0
+        self._use_controller(None)
         cfg[C_GUARD_EVERY], cfg[C_GUARD_LAST] = every, n - 1
         state[S_MAX_SPEED], state[S_MAX_KINETIC], state[S_STRAIN_LIMIT] = (
             limits.max_speed, limits.max_kinetic_energy, limits.max_strain)
@@ -819,6 +923,7 @@ class ChunkStepper:
         """``Simulation.step(n, follow_profile=...)``, in chunks."""
         sim = self.sim
         self.config[C_MODE] = MODE_STEP
+        self._use_controller(None)
         self._sync_in(follow_profile)
         left = n
         while left > 0:
@@ -826,10 +931,7 @@ class ChunkStepper:
                 sim._apply_goal_writes()
             self._refresh()
             k = min(left, self._chunk_limit(follow_profile, LONG_CHUNK_STEPS))
-            if self.config[C_N_GENERAL]:
-                self.prev_com[:] = self._d.subtree_com
-                self.prev_cvel[:] = self._d.cvel
-                self.prev_cdof[:] = self._d.cdof
+            self._take_previous()
             self._run(k)
             left -= k
         self._sync_out()
@@ -839,6 +941,7 @@ class ChunkStepper:
         """The settling loop of ``Simulation.settle`` in chunks: (steps, quiet steps at the end, fell)."""
         cfg, state = self.config, self.state
         cfg[C_MODE] = MODE_SETTLE
+        self._use_controller(None)
         cfg[C_HOLD_STEPS], cfg[C_GROUND], cfg[C_GROUNDED_AT_START] = hold_steps, ground, grounded_at_start
         self._put(A_SETTLE_GEOMS, np.ascontiguousarray(objects, dtype=np.int64))
         self._put(A_SETTLE_TOPS, np.ascontiguousarray(tops, dtype=float))
@@ -863,11 +966,39 @@ class ChunkStepper:
         self._sync_out()
         return steps, int(state[S_QUIET]), fell
 
+    def balance_supported(self, controller) -> bool:
+        """Whether the callback can run ``controller`` (a ``controllers.BalanceController``): its
+        levers are direct controls (no Dynamixel motor, whose goal writes stay in Python)."""
+        sim = self.sim
+        return not len(sim._dxl) and len(sim.pattern.actuators) <= len(sim._direct)
+
+    def _use_controller(self, controller) -> None:
+        """Configure the callback's balance law from ``controller`` (None: no controller)."""
+        cfg, state, sim = self.config, self.state, self.sim
+        cfg[C_CONTROLLER] = int(controller is not None)
+        cfg[C_KEEP_PREVIOUS] = int(cfg[C_N_GENERAL] > 0 or controller is not None)
+        if controller is None:
+            return
+        top_ids, lever_ids = controller._body_ids(sim)
+        m = self._m
+        ball = m.body(controller_ball_body(controller)).id
+        cfg[C_BALL_BODY], cfg[C_BALL_ROOT] = ball, int(m.body_rootid[ball])
+        state[S_KP], state[S_KD], state[S_MAX_SLOPE] = controller.gains.kp, controller.gains.kd, controller.gains.max_slope
+        self._put(A_TOP_IDS, np.ascontiguousarray(top_ids, dtype=np.int64))
+        self._put(A_LEVER_IDS, np.ascontiguousarray(lever_ids, dtype=np.int64))
+        # lever i moves control i (the actuators come first), at its place among the direct ones
+        slot = {int(c): j for j, c in enumerate(sim._direct)}
+        self._put(A_LEVER_DIRECT, np.array([slot[i] for i in range(len(lever_ids))], dtype=np.int64))
+        self._put(A_DIRECT_LO, np.array([sim.controls[i].ctrl_range[0] for i in sim._direct], dtype=float))
+        self._put(A_DIRECT_HI, np.array([sim.controls[i].ctrl_range[1] for i in sim._direct], dtype=float))
+
     def episode(self, episode, steps: int, until_decided: bool, task_code: int, launch_height_m: float,
                 flight_every: int) -> None:
         """``run_episode``'s loop over ``episode`` (a ``runner.Episode``) in chunks, up to ``steps``
-        steps in all; ``task_code`` (TASK_*) says which read-outs its task takes."""
+        steps in all; ``task_code`` (TASK_*) says which read-outs its task takes. The episode's
+        controller, if any, is a BalanceController ``balance_supported`` accepts."""
         sim, task, guard, cfg, state = self.sim, episode.task, episode.guard, self.config, self.state
+        self._use_controller(episode.controller)
         cfg[C_MODE], cfg[C_TASK], cfg[C_UNTIL_DECIDED] = MODE_EPISODE, task_code, int(until_decided)
         cfg[C_GUARD_EVERY], cfg[C_GUARD_LAST] = 1, -1
         limits = guard.limits
@@ -878,7 +1009,7 @@ class ChunkStepper:
         if shortcut is not None:
             cfg[C_FLIGHT_QPOS], cfg[C_FLIGHT_EVERY] = shortcut._qpos, flight_every
             self._put(A_BALLS, np.ascontiguousarray(shortcut._balls, dtype=float).reshape(-1, 4))
-        if task_code in (TASK_OBJECT, TASK_THROW):
+        if task_code in (TASK_OBJECT, TASK_THROW, TASK_BALANCE):
             cfg[C_BODY], cfg[C_GEOM], cfg[C_GROUND] = task._body, task._geom, task._ground
             state[S_START_Z], state[S_LAUNCH_HEIGHT] = task.start[2], launch_height_m
         self._watch((), (), False)
@@ -933,8 +1064,10 @@ class ChunkStepper:
         state, task, guard = self.state, episode.task, episode.guard
         state[S_MAX_STRAIN], state[S_MAX_PENETRATION] = episode.max_strain, episode.max_penetration
         state[S_LAST_STRAIN], state[S_LAST_PENETRATION] = guard.last_strain, guard.last_penetration
-        if task_code in (TASK_OBJECT, TASK_THROW):
+        if task_code in (TASK_OBJECT, TASK_THROW, TASK_BALANCE):
             state[S_MAX_HEIGHT] = task.max_height
+        if task_code == TASK_BALANCE:
+            state[S_ON_TOP] = task.on_top_time
         if task_code == TASK_THROW:
             state[S_LAUNCHED], state[S_THROWN] = float(task.launched), float(task.thrown)
             state[S_LANDED] = float(task.first_ground is not None)
@@ -947,8 +1080,10 @@ class ChunkStepper:
         state, task, guard = self.state, episode.task, episode.guard
         episode.max_strain, episode.max_penetration = float(state[S_MAX_STRAIN]), float(state[S_MAX_PENETRATION])
         guard.last_strain, guard.last_penetration = float(state[S_LAST_STRAIN]), float(state[S_LAST_PENETRATION])
-        if task_code in (TASK_OBJECT, TASK_THROW):
+        if task_code in (TASK_OBJECT, TASK_THROW, TASK_BALANCE):
             task.max_height = float(state[S_MAX_HEIGHT])
+        if task_code == TASK_BALANCE:
+            task.on_top_time = float(state[S_ON_TOP])
         if task_code == TASK_THROW:
             task.launched, task.thrown = bool(state[S_LAUNCHED]), bool(state[S_THROWN])
             if state[S_LANDED] and task.first_ground is None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -65,13 +66,16 @@ class BalanceController:
         # the top's own speed is millimetres per second against the sphere's centimetres: ignored
         velocity = sim.object_velocity(self.ball)[:2]
         slope = self.gains.kp * offset + self.gains.kd * velocity
-        norm = float(np.linalg.norm(slope))
+        # the norm and the levers' rises in plain products and sums, not BLAS's dot and matrix
+        # product, whose rounding (fused multiply-adds or not) follows the CPU: so a run is the same
+        # on every machine, and the compiled callback of ``sim.chunks`` takes the same steps
+        norm = math.sqrt(slope[0] * slope[0] + slope[1] * slope[1])
         if norm > self.gains.max_slope:
             slope *= self.gains.max_slope / norm
         levers = sim.data.xpos[lever_ids][:, :2] - centre[:2]
         targets = sim.targets()
         # the pattern's scripted targets (already applied this step) are the baseline
-        targets[: len(lever_ids)] += levers @ slope
+        targets[: len(lever_ids)] += levers[:, 0] * slope[0] + levers[:, 1] * slope[1]
         lo = np.array([c.ctrl_range[0] for c in sim.controls])
         hi = np.array([c.ctrl_range[1] for c in sim.controls])
         sim.set_targets(np.clip(targets, lo, hi))

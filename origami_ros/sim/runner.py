@@ -10,18 +10,21 @@ import numpy as np
 
 from ..pattern.tasks import TaskMetrics
 from . import chunks
+from .controllers import BalanceController
 from .flight import CHECK_EVERY_STEPS, Flight, FlightShortcut
 from .guard import Divergence, GuardLimits, StabilityGuard
 from .simulation import Settling, Simulation
 from .tasks import (
-    LAUNCH_HEIGHT_M, EpisodeTask, FoldTask, LiftTask, LocomotionTask, NoTask, RollTask, ThrowTask, task_for,
+    LAUNCH_HEIGHT_M, BalanceTask, EpisodeTask, FoldTask, LiftTask, LocomotionTask, NoTask, RollTask, ThrowTask,
+    task_for,
 )
 
 _clock = time.perf_counter  # the wall clock a run's speed is measured with
 # the tasks whose read-outs the chunks' callback takes (``chunks.TASK_*``), by exact class: a
 # subclass may read more
 _CHUNK_TASKS = {NoTask: chunks.TASK_NONE, LocomotionTask: chunks.TASK_NONE, LiftTask: chunks.TASK_OBJECT,
-                RollTask: chunks.TASK_OBJECT, ThrowTask: chunks.TASK_THROW, FoldTask: chunks.TASK_FOLD}
+                RollTask: chunks.TASK_OBJECT, ThrowTask: chunks.TASK_THROW, FoldTask: chunks.TASK_FOLD,
+                BalanceTask: chunks.TASK_BALANCE}
 
 
 @dataclass(frozen=True)
@@ -211,8 +214,10 @@ def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile
     episode = Episode(sim, follow_profile=follow_profile, limits=limits, record_every=record_every,
                       controller=controller, closed_form_flight_steps=flight)
     task_code = _CHUNK_TASKS.get(type(episode.task))
-    stepper = sim.chunk_stepper() if task_code is not None and controller is None and on_step is None \
-        and not record_every else None
+    stepper = sim.chunk_stepper() if task_code is not None and on_step is None and not record_every else None
+    if stepper is not None and controller is not None and not (
+            type(controller) is BalanceController and stepper.balance_supported(controller)):
+        stepper = None
     if stepper is not None:
         wall, start = episode.wall_time_s, _clock()
         stepper.episode(episode, steps, until_decided, task_code, LAUNCH_HEIGHT_M, CHECK_EVERY_STEPS)

@@ -37,8 +37,8 @@ setup(
     # Pure-Python runtime dependencies; versions are pinned in requirements.txt. rclpy and the
     # message packages are deliberately absent: in a ROS install they come from the system
     # (package.xml), and pip must never install them over it.
-    install_requires=["numpy", "PyYAML", "triangle", "mujoco", "numba", "scipy", "cma", "matplotlib", "imageio",
-                      "pillow", "tqdm", "gymnasium", "rosbags", "opencv-python-headless"],
+    install_requires=["numpy", "PyYAML", "triangle", "mujoco", "numba", "llvmlite", "scipy", "cma", "matplotlib",
+                      "imageio", "pillow", "tqdm", "gymnasium", "rosbags", "opencv-python-headless"],
     extras_require={"hardware": ["dynamixel-sdk", "pyserial"]},
     zip_safe=True,
     maintainer="origami_ros developers",

@@ -145,6 +145,8 @@ ROSDEP_KEYS: dict[str, str | None] = {
     "tqdm": "python3-tqdm", "mujoco": "python3-mujoco-pip", "triangle": "python3-triangle-pip",
     "gymnasium": "python3-gymnasium-pip", "dynamixel_sdk": "dynamixel_sdk", "serial": "python3-serial",
     "cma": None, "numba": "python3-numba", "scipy": "python3-scipy", "rosbags": None, "cv2": "python3-opencv",
+    # numba's compiler, which Debian's python3-numba depends on (sim.chunks links a symbol through it)
+    "llvmlite": "python3-numba",
     # tests
     "pytest": "python3-pytest", "hypothesis": "python3-hypothesis", "setuptools": "python3-setuptools",
     "playwright": None, "mcap": None, "mcap_ros2": None,

@@ -13,6 +13,8 @@ $(STAMP): requirements.txt setup.py
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
 	$(PY) -m pip install --quiet --no-deps -e .
+	@# numba compiles the per-step physics callback once (about 30 s) and caches it: here, not in the first run
+	$(PY) -c "import origami_ros.sim.chunks"
 	@touch $(STAMP)
 
 venv: $(STAMP)

@@ -243,6 +243,7 @@ class SimNode(Node):
         self.config = SimNodeConfig.declare(self)
         self.family = family_for_pattern(self.config.pattern)
         self._design = dict(self.config.design)           # current design.* values (under live.lock)
+        self._design_logged = False                       # a design change was logged at info
         self._live_design = dict(self._design)            # design the live model was built with
         self.live = LiveSimulation(self._build(self._live_design), self.config.real_time_factor,
                                    start_paused=self.config.start_paused, on_divergence=self._on_divergence)
@@ -484,8 +485,14 @@ class SimNode(Node):
                     self._design[p.name[len(DESIGN_PREFIX):]] = float(p.value)
             changed = self._design != self._live_design
         if changed:
-            self.get_logger().info(f"design now {self._design}: evaluate uses it; the live model is rebuilt "
-                                   f"at the next reset")
+            # the first change at info, the rest at debug: a study sends one per evaluation, and an
+            # info line (console and /rosout) costs half of a set_parameters round trip
+            text = f"design now {self._design}: evaluate uses it; the live model is rebuilt at the next reset"
+            if self._design_logged:
+                self.get_logger().debug(text)
+            else:
+                self._design_logged = True
+                self.get_logger().info(text + " (later changes are logged at debug level)")
 
     # --- publishing --------------------------------------------------------------------------
     def _publish_due(self) -> float:

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import threading
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -251,3 +252,43 @@ def test_a_wall_budget_ends_a_live_chunk_at_a_guard_look_past_it():
     stepper._run = slow_run
     taken = live.advance_due(budget_s=0.025)
     assert taken % GUARD_EVERY_STEPS == 0 and 25 <= taken <= 25 + chunks.LONG_CHUNK_STEPS
+
+
+def flat(observation) -> np.ndarray:
+    """An environment's observation (a dict of arrays) as one vector."""
+    return np.concatenate([np.ravel(observation[key]) for key in sorted(observation)])
+
+
+@pytest.mark.parametrize("name", ["catapult", "balancer"])
+def test_an_environment_steps_its_control_periods_as_step_by_step(name):
+    from origami_ros.envs import OrigamiEnv
+
+    runs = []
+    for chunked in (False, True):
+        env = OrigamiEnv(name, object_jitter_m=0.002)
+        env.sim.chunked = chunked
+        env.action_space.seed(4)
+        observation, _ = env.reset(seed=4)
+        seen = [flat(observation)]
+        for _ in range(25):
+            observation, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            seen.append(np.append(flat(observation), (reward, terminated, truncated)))
+            if terminated or truncated:
+                break
+        runs.append((seen, env.sim.state()))
+    (seen_a, state_a), (seen_b, state_b) = runs
+    assert len(seen_a) == len(seen_b)
+    for a, b in zip(seen_a, seen_b):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(state_a, state_b)
+
+
+def test_a_replaced_control_callback_is_refused_not_stepped_around():
+    sim = Simulation(build_model(catapult(*DESIGNS[3])))
+    try:
+        mujoco.set_mjcb_control(lambda m, d: None)
+        with pytest.raises(RuntimeError, match="mjcb_control"):
+            sim.step(10)
+    finally:
+        mujoco.set_mjcb_control(chunks._control_callback.ctypes)
+    sim.step(10)  # ours again: it steps

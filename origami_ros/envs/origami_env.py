@@ -149,9 +149,7 @@ class OrigamiEnv(gymnasium.Env):
         episode = self._episode
         targets = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), self._ctrl_low, self._ctrl_high)
         self.sim.set_targets(targets)
-        for _ in range(min(self.physics_steps_per_action, self.episode_steps - episode.steps)):
-            if not episode.step() or episode.task.decided():
-                break
+        episode.run(min(episode.steps + self.physics_steps_per_action, self.episode_steps), until_decided=True)
         if not episode.stable:
             reward, terminated = 0.0, True
         else:

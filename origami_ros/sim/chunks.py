@@ -71,6 +71,7 @@ _registry = np.zeros(2 * SLOTS, dtype=np.int64)
 llvm.add_symbol(_REGISTRY_SYMBOL, _registry.ctypes.data)
 _registry_lock = threading.Lock()
 _free_slots = list(range(SLOTS))
+_slot_count = threading.BoundedSemaphore(SLOTS)  # a thread past SLOTS at once waits for a slot
 
 
 # --- raw memory, for the callback -----------------------------------------------------------------
@@ -602,6 +603,12 @@ def _install() -> None:
         _installed = True
 
 
+def _check_installed() -> None:
+    """RuntimeError when other code replaced mjcb_control (one per process): the chunk would step
+    without our per-step work. Such a process steps the per-step way (``Simulation.chunked = False``)."""
+    if mujoco.get_mjcb_control() is not _control_callback.ctypes:
+        raise RuntimeError("mujoco's mjcb_control is no longer origami_ros's chunk callback (other code set "
+                           "it): set Simulation.chunked = False to step such simulations the per-step way")
 
 
 def controller_ball_body(controller) -> str:
@@ -849,7 +856,9 @@ class ChunkStepper:
         """Step ``n`` steps with the callback on; the event that stopped the callback (EVENT_*)."""
         state = self.state
         state[S_STEP] = state[S_DONE] = state[S_EVENT] = 0.0
+        _check_installed()
         d_address = self._d._address
+        _slot_count.acquire()
         with _registry_lock:
             slot = _free_slots.pop()
         _registry[2 * slot + 1] = self._ctx_address
@@ -860,6 +869,7 @@ class ChunkStepper:
             _registry[2 * slot] = 0
             with _registry_lock:
                 _free_slots.append(slot)
+            _slot_count.release()
         return int(state[S_EVENT])
 
     def _warned(self, guard) -> bool:

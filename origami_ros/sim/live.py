@@ -42,7 +42,8 @@ from .simulation import Simulation
 # the stepping loop steps at most this many steps while holding the lock, so services wait at most
 # that long (about 4 ms for the catapult at ~20 us a step; larger chunks measured no faster);
 # publishing, done between chunks on a fixed wall-clock grid, cuts a chunk short at its next guard
-# check through ``advance_due(budget_s)``, so it slips by at most one guard block
+# check through ``advance_due(budget_s)``, so it slips by at most one guard block (stepping in chunks
+# inside MuJoCo, ``sim.chunks``: at most one chunk of up to ``chunks.LONG_CHUNK_STEPS`` steps)
 CHUNK_STEPS = 200
 # the stability guard looks every this many steps (5 ms at the default 0.5 ms step): a check costs
 # about half a step, and non-finite states, MuJoCo warnings and energy or speed blow-ups persist
@@ -212,7 +213,8 @@ class LiveSimulation:
     def _advance(self, n: int, deadline: float | None = None) -> tuple[int, Divergence | None]:
         """Step ``n`` steps (under the lock), following a running profile, with the guard every
         GUARD_EVERY_STEPS, stopping early once the clock passes ``deadline``; (steps taken, the
-        divergence, which has run the policy, or None)."""
+        divergence, which has run the policy, or None). In chunks inside MuJoCo where the simulation
+        can (``ChunkStepper.guarded_steps``, the same steps and looks), else a block at a time."""
         sim, profile, guard = self._sim, self.profile, self._guard
         stepper = sim.chunk_stepper()
         if stepper is not None:

@@ -155,6 +155,35 @@ class Episode:
         self.wall_time_s += _clock() - start
         return divergence is None
 
+    def run(self, steps: int, until_decided: bool = False) -> None:
+        """Step until ``steps`` steps in all, a divergence, or with ``until_decided`` the task decided
+        (or its flight handed to the closed form): in chunks inside MuJoCo where the callback knows
+        all of this episode's work (``sim.chunks``), else a step at a time; the same either way."""
+        stepper = self._chunk_stepper()
+        if stepper is not None:
+            wall, start = self.wall_time_s, _clock()
+            stepper.episode(self, steps, until_decided, _CHUNK_TASKS[type(self.task)], LAUNCH_HEIGHT_M,
+                            CHECK_EVERY_STEPS)
+            self.wall_time_s = wall + (_clock() - start)
+            return
+        decided = self.task.decided
+        while self.steps < steps:
+            if not self.step() or (until_decided and (decided() or self.finished)):
+                break
+
+    def _chunk_stepper(self) -> "chunks.ChunkStepper | None":
+        """The sim's chunk stepper where it can run this episode: a task whose read-outs it takes, no
+        trajectory to record, no controller but the balancer's."""
+        if type(self.task) not in _CHUNK_TASKS or self.record_every:
+            return None
+        stepper = self.sim.chunk_stepper()
+        controller = self.controller
+        if stepper is None or controller is None:
+            return stepper
+        if type(controller) is BalanceController and stepper.balance_supported(controller):
+            return stepper
+        return None
+
     def _hand_over_flight(self) -> None:
         """Give the thrown object's flight to the closed form if it is launched, not yet down, and
         out of everything's reach for the rest of it: the task then reads what the flight gives."""
@@ -213,15 +242,8 @@ def run_episode(sim: Simulation, seconds: float | None = None, *, follow_profile
     flight = steps if until_decided and on_step is None and sim.built.effects.closed_form_flight else 0
     episode = Episode(sim, follow_profile=follow_profile, limits=limits, record_every=record_every,
                       controller=controller, closed_form_flight_steps=flight)
-    task_code = _CHUNK_TASKS.get(type(episode.task))
-    stepper = sim.chunk_stepper() if task_code is not None and on_step is None and not record_every else None
-    if stepper is not None and controller is not None and not (
-            type(controller) is BalanceController and stepper.balance_supported(controller)):
-        stepper = None
-    if stepper is not None:
-        wall, start = episode.wall_time_s, _clock()
-        stepper.episode(episode, steps, until_decided, task_code, LAUNCH_HEIGHT_M, CHECK_EVERY_STEPS)
-        episode.wall_time_s = wall + (_clock() - start)
+    if on_step is None:
+        episode.run(steps, until_decided)
         return episode.report()
     step, decided = episode.step, episode.task.decided
     for _ in range(steps):

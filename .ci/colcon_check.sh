@@ -83,7 +83,9 @@ phase "the installed sim_node (walker) and dynamixel_node (emulator)"
 PIDS+=($!)
 "$INSTALL/lib/origami_ros/dynamixel_node" --ros-args -r __ns:=/hw -p emulate:=true > "$WORK/dynamixel_node.log" 2>&1 &
 PIDS+=($!)
-if ! python "$REPO/.ci/install_probe.py" joint-states 90 /joint_states /hw/joint_states; then
+# a fresh install's first sim_node compiles the chunks' callback (numba, 30 to 45 s here) before it
+# publishes: the probe allows for that twice over
+if ! python "$REPO/.ci/install_probe.py" joint-states 180 /joint_states /hw/joint_states; then
   echo "--- sim_node"; cat "$WORK/sim_node.log"; echo "--- dynamixel_node"; cat "$WORK/dynamixel_node.log"; exit 1
 fi
 # a normal stop (SIGINT, as Ctrl-C or ros2 launch sends it) logs no ERROR and turns torque off

@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "bench"))
+from timing import revision_tree  # noqa: E402  (bench/timing.py beside this script)
 
 
 def timed(source: Path, command: list[str], out: Path) -> float:
@@ -67,20 +69,14 @@ def main() -> int:
     args = parser.parse_args()
     if not args.command:
         parser.error("give the origami subcommand to time, e.g. sweep --grid 12x10 --workers 2")
-    with tempfile.TemporaryDirectory() as tmp:
-        before = Path(tmp) / "before"
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(before), args.before],
-                       check=True)
-        try:
-            times: dict[str, list[float]] = {"before": [], "after": []}
-            for k in range(args.repeats):
-                for label, source in (("before", before), ("after", REPO)):
-                    wall = timed(source, args.command, Path(tmp) / f"{label}{k}")
-                    times[label].append(wall)
-                    print(f"{label:<7} run {k + 1}: {wall:8.1f} s", flush=True)
-                print(compare(results(Path(tmp) / f"before{k}"), results(Path(tmp) / f"after{k}")), flush=True)
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(before)], check=False)
+    with tempfile.TemporaryDirectory() as tmp, revision_tree(args.before) as before:
+        times: dict[str, list[float]] = {"before": [], "after": []}
+        for k in range(args.repeats):
+            for label, source in (("before", before), ("after", REPO)):
+                wall = timed(source, args.command, Path(tmp) / f"{label}{k}")
+                times[label].append(wall)
+                print(f"{label:<7} run {k + 1}: {wall:8.1f} s", flush=True)
+            print(compare(results(Path(tmp) / f"before{k}"), results(Path(tmp) / f"after{k}")), flush=True)
     b, a = statistics.median(times["before"]), statistics.median(times["after"])
     print(f"\norigami {' '.join(args.command)}\nbefore ({args.before}) {b:.1f} s, after {a:.1f} s: "
           f"{b / a:.2f} x faster (median of {args.repeats}; load average {os.getloadavg()[0]:.2f})")

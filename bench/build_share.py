@@ -1,6 +1,8 @@
 """Where a catapult evaluation's time goes: the pattern, the model builder (panels, mesh, masses,
 MJCF text), MuJoCo's compile, the Simulation's set-up, the settling and the episode, over random
-designs (CPU time of this process, so other work on the machine does not count).
+designs (CPU time of this process, so other work on the machine does not count). Then what a kept
+``mujoco.MjSpec`` would save of the compile: the default catapult compiled from its MJCF text, parsed
+alone, and compiled and recompiled from a spec kept between designs (fastest of 30 each).
 
     MUJOCO_GL=egl .venv/bin/python bench/build_share.py [--designs 40]
 """
@@ -12,16 +14,38 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mujoco  # noqa: E402
 
 from origami_ros.designs import catapult  # noqa: E402
-from origami_ros.designs.catapult import CATAPULT  # noqa: E402
+from timing import random_designs  # noqa: E402  (bench/timing.py beside this script)
 from origami_ros.model.mjcf import build_model  # noqa: E402
 from origami_ros.sim import Simulation, run_episode  # noqa: E402
+
+
+def mjspec_costs(repeats: int = 30) -> dict[str, float]:
+    """CPU s, fastest of ``repeats``, of compiling the default catapult four ways: from its MJCF text
+    (what Simulation does), the parse alone, and a kept MjSpec's compile and recompile."""
+    xml = build_model(catapult()).xml
+    spec = mujoco.MjSpec.from_string(xml)
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    ways = {"MjModel.from_xml_string(xml)": lambda: mujoco.MjModel.from_xml_string(xml),
+            "MjSpec.from_string(xml), the parse": lambda: mujoco.MjSpec.from_string(xml),
+            "spec.compile() of a kept spec": spec.compile,
+            "spec.recompile(model, data)": lambda: spec.recompile(model, data)}
+    best = {}
+    for name, way in ways.items():
+        times = []
+        for _ in range(repeats):
+            start = time.process_time()
+            way()
+            times.append(time.process_time() - start)
+        best[name] = min(times)
+    return best
 
 
 def main() -> int:
@@ -29,9 +53,7 @@ def main() -> int:
     parser.add_argument("--designs", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    rng = np.random.default_rng(args.seed)
-    (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
-    designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
+    designs = random_designs(args.designs, args.seed)
     parts = dict.fromkeys(("pattern", "builder", "compile", "set-up", "settling", "episode"), 0.0)
     clock = time.process_time
     run_episode(Simulation.from_pattern(catapult(*designs[0])), until_decided=True)  # kernels loaded
@@ -57,6 +79,9 @@ def main() -> int:
         print(f"{key:<9} {1e3 * seconds / args.designs:8.2f} ms {100 * seconds / total:6.1f} %")
     build = parts["pattern"] + parts["builder"] + parts["compile"] + parts["set-up"]
     print(f"\nbuild and compile: {100 * build / total:.1f} % of an evaluation (compile {100 * parts['compile'] / total:.1f} %)")
+    print("\nthe default catapult's compile, fastest of 30:")
+    for name, seconds in mjspec_costs().items():
+        print(f"  {name:<38} {1e3 * seconds:6.2f} ms")
     return 0
 
 

@@ -19,13 +19,11 @@ import argparse
 import hashlib
 import json
 import os
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from timing import ChildServer  # noqa: E402  (bench/timing.py beside this script)
+from timing import ChildServer, random_designs, revision_tree  # noqa: E402  (bench/timing.py beside this script)
 
 REPO = Path(__file__).resolve().parent.parent
 PARTS = ("pattern", "mesh_pattern", "rest of build_model", "compile", "crease set-up")
@@ -111,35 +109,23 @@ def main() -> int:
         return serve()
     if not args.before:
         parser.error("--before REV is required")
-    import numpy as np
-
     sys.path.insert(0, str(REPO))
-    from origami_ros.designs.catapult import CATAPULT
-
-    rng = np.random.default_rng(args.seed)
-    (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
-    designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
+    designs = random_designs(args.designs, args.seed)
     request = json.dumps(designs)
-    with tempfile.TemporaryDirectory() as tmp:
-        before_tree = Path(tmp) / "before"
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(before_tree), args.before],
-                       check=True)
-        try:
-            children = {name: ChildServer([sys.executable, __file__, "--serve"],
-                                          env=dict(os.environ, PYTHONPATH=str(tree)))
-                        for name, tree in (("before", before_tree), ("after", REPO))}
-            best = {name: dict.fromkeys(PARTS, float("inf")) for name in children}
-            answers = {}
-            for round_ in range(args.rounds):
-                # alternate which code base goes first, so a slow spell of the machine hits both
-                for name in (("before", "after") if round_ % 2 == 0 else ("after", "before")):
-                    answers[name] = children[name].ask(request)
-                    for key in PARTS:
-                        best[name][key] = min(best[name][key], answers[name]["parts"][key])
-            for child in children.values():
-                child.close()
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(before_tree)], check=False)
+    with revision_tree(args.before) as before_tree:
+        children = {name: ChildServer([sys.executable, __file__, "--serve"],
+                                      env=dict(os.environ, PYTHONPATH=str(tree)))
+                    for name, tree in (("before", before_tree), ("after", REPO))}
+        best = {name: dict.fromkeys(PARTS, float("inf")) for name in children}
+        answers = {}
+        for round_ in range(args.rounds):
+            # alternate which code base goes first, so a slow spell of the machine hits both
+            for name in (("before", "after") if round_ % 2 == 0 else ("after", "before")):
+                answers[name] = children[name].ask(request)
+                for key in PARTS:
+                    best[name][key] = min(best[name][key], answers[name]["parts"][key])
+        for child in children.values():
+            child.close()
     for name, tree in (("before", before_tree), ("after", REPO)):
         assert answers[name]["source"].startswith(str(tree)), f"{name} imported {answers[name]['source']}"
     n = args.designs

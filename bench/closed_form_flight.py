@@ -16,19 +16,19 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "test"))
+sys.path.insert(0, str(REPO / "bench"))
 
 from origami_ros.designs import catapult  # noqa: E402
-from origami_ros.designs.catapult import CATAPULT  # noqa: E402
 from origami_ros.model.mjcf import build_model  # noqa: E402
 from origami_ros.model.presets import resolve  # noqa: E402
 from origami_ros.pattern import pattern_from_dict  # noqa: E402
 from origami_ros.sim import Simulation, run_episode  # noqa: E402
 from test_flight import Kicker, kicked_scene  # noqa: E402
+from timing import random_designs  # noqa: E402  (bench/timing.py beside this script)
 
 
 def pair(pattern, preset: str, controller_factory=None) -> tuple:
@@ -67,11 +67,9 @@ def main() -> int:
     kicked = pattern_from_dict(kicked_scene())
     pair(kicked, args.preset, Kicker)  # compiled kernels loaded before anything is timed
     summarize("kicked sphere (test scene)", [pair(kicked, args.preset, Kicker) for _ in range(3)])
-    rng = np.random.default_rng(args.seed)
-    (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
     runs = []
-    for k in range(args.designs):
-        runs.append(pair(catapult(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))), args.preset))
+    for k, design in enumerate(random_designs(args.designs, args.seed)):
+        runs.append(pair(catapult(*design), args.preset))
         if (k + 1) % 20 == 0:
             print(f"  ... {k + 1} of {args.designs} designs", file=sys.stderr, flush=True)
     summarize(f"catapult x {args.designs}", runs)

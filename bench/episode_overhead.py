@@ -28,11 +28,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mujoco  # noqa: E402
 
 from origami_ros.designs import catapult  # noqa: E402
-from origami_ros.designs.catapult import CATAPULT  # noqa: E402
+from timing import random_designs  # noqa: E402  (bench/timing.py beside this script)
 from origami_ros.pattern import load_pattern  # noqa: E402
 from origami_ros.resources import patterns_dir  # noqa: E402
 from origami_ros.model.mjcf import build_model  # noqa: E402
@@ -200,9 +201,7 @@ def main() -> int:
     header = (f"{'scene':<22} {'runs':>4} {'steps':>8} {'ms/run':>9} {'build%':>7} {'/physics':>9} {'no build':>9} "
               f"{'/compiled':>9} {'no build':>9} {'/mj_step':>9} {'phys/mj':>9} {'comp/mj':>9} {'us/step':>8}")
     print(header)
-    rng = np.random.default_rng(args.seed)
-    (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
-    designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
+    designs = random_designs(args.designs, args.seed)
     measure(lambda: catapult(*designs[0]), True, 1)  # compiled kernels loaded, caches warm
     runs = [measure(lambda d=d: catapult(*d), True, args.repeats) for d in designs]
     print(row(f"catapult x {args.designs}", runs), flush=True)

@@ -59,6 +59,32 @@ def process_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def round_trips(node, count: int = 20) -> tuple[float, float]:
+    """Median wall s of a ``set_parameters`` round trip carrying a design, and of a bare service
+    (``set_pause``), to the first sim node, one at a time (the node idle otherwise)."""
+    from rcl_interfaces.srv import SetParameters
+    from std_srvs.srv import SetBool
+
+    from origami_ros.nodes.optimizer_node import _double, _ns, _wait
+
+    client = node.clients_[0]
+    pause = node.create_client(SetBool, f"{_ns(client.namespace)}/set_pause")
+    while not pause.service_is_ready():
+        time.sleep(0.05)
+    design, bare = [], []
+    for i in range(count):
+        request = SetParameters.Request(parameters=[_double("design.fold_angle_deg", WARM_DESIGN[0] + 0.01 * i),
+                                                    _double("design.arm_length_m", WARM_DESIGN[1])])
+        start = time.perf_counter()
+        _wait(client.set_parameters.call_async(request), 10.0)
+        design.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        _wait(pause.call_async(SetBool.Request(data=True)), 10.0)
+        bare.append(time.perf_counter() - start)
+    node.destroy_client(pause)
+    return statistics.median(design), statistics.median(bare)
+
+
 def _runs(values: list[float]) -> str:
     return ", ".join(f"{v:.2f}" for v in values)
 
@@ -107,7 +133,7 @@ def main() -> int:
     from origami_ros.nodes.optimizer_node import OptimizerConfig, OptimizerNode, spinning
     from origami_ros.optimize.runs import run_optimize
 
-    local_s, ros_s, local_cpu, ros_cpu, same = [], [], [], [], []
+    local_s, ros_s, local_cpu, ros_cpu, own_cpu, same = [], [], [], [], [], []
     in_process = in_process_server(args)
     namespaces, procs = start_sim_nodes(args.workers, "default")
     rclpy.init()
@@ -118,15 +144,17 @@ def main() -> int:
             list(node.remote_map().evaluations([WARM_DESIGN] * args.workers, "default"))
             for i in range(args.repeats):
                 local = in_process.ask(str(Path(tmp) / f"local{i}"))
-                cpu = own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs)
+                own, cpu = own_cpu_s(), own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs)
                 remote = run_optimize(Path(tmp) / f"ros{i}", map_fn=node.remote_map(), **settings)
                 ros_cpu.append(own_cpu_s() + sum(process_cpu_s(p.pid) for p in procs) - cpu)
+                own_cpu.append(own_cpu_s() - own)
                 local_s.append(local["wall"])
                 local_cpu.append(local["cpu"])
                 ros_s.append(remote.wall_time_s)
                 theirs = [tuple(c) for c in local["candidates"]]
                 same.append(theirs == candidates(remote.json_path))
                 n = len(theirs)
+            design_trip, bare_trip = round_trips(node)
     finally:
         in_process.close()
         node.destroy_node()
@@ -146,6 +174,10 @@ def main() -> int:
     print(f"CPU s, via ROS / in-process {statistics.median(cpu_ratios):.3f} (runs: {_runs(cpu_ratios)}; every "
           f"process of each, this one included: what ROS costs, less sensitive to load)")
     print(f"same results            {'yes' if all(same) else 'NO'} ({sum(same)} of {len(same)} repeats)")
+    print(f"this process's CPU per evaluation via ROS {1e3 * statistics.median(own_cpu) / n:.1f} ms (the optimizer: "
+          f"CMA-ES, checkpoints, the service clients and their executor)")
+    print(f"round trip to an idle sim node: set_parameters with a design {1e3 * design_trip:.2f} ms, a bare "
+          f"service (set_pause) {1e3 * bare_trip:.2f} ms (median of 20)")
     return 0
 
 

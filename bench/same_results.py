@@ -15,10 +15,11 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO / "bench"))
+from timing import random_designs, revision_tree  # noqa: E402  (bench/timing.py beside this script)
 
 
 def throw_all(designs: list[tuple[float, float]]) -> list[dict]:
@@ -54,22 +55,10 @@ def main() -> int:
         return 0
     if not args.before:
         parser.error("--before REV is required")
-    import numpy as np
-
     sys.path.insert(0, str(REPO))
-    from origami_ros.designs.catapult import CATAPULT
-
-    rng = np.random.default_rng(args.seed)
-    (t_lo, t_hi), (l_lo, l_hi) = CATAPULT.bounds
-    designs = [(float(rng.uniform(t_lo, t_hi)), float(rng.uniform(l_lo, l_hi))) for _ in range(args.designs)]
-    with tempfile.TemporaryDirectory() as tmp:
-        before_tree = Path(tmp) / "before"
-        subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(before_tree), args.before],
-                       check=True)
-        try:
-            before = run_with(before_tree, designs)
-        finally:
-            subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(before_tree)], check=False)
+    designs = random_designs(args.designs, args.seed)
+    with revision_tree(args.before) as before_tree:
+        before = run_with(before_tree, designs)
     after = run_with(REPO, designs)
     worst, differing = 0.0, 0
     for design, b, a in zip(designs, before, after):

@@ -292,3 +292,20 @@ def test_a_replaced_control_callback_is_refused_not_stepped_around():
     finally:
         mujoco.set_mjcb_control(chunks._control_callback.ctypes)
     sim.step(10)  # ours again: it steps
+
+
+@pytest.mark.parametrize("steps", [(16, 50), (64, 200)], ids=["halved", "doubled"])
+def test_the_chunk_lengths_change_nothing(steps, monkeypatch):
+    # how long a chunk may run is a matter of speed only: halved and doubled, the same results
+    monkeypatch.setattr(chunks, "CHUNK_STEPS", steps[0])
+    monkeypatch.setattr(chunks, "LONG_CHUNK_STEPS", steps[1])
+    built = build_model(catapult(*DESIGNS[3]))
+    (a, sim_a), (b, sim_b) = both(built, settle_and_throw)
+    assert_same_run(a, b, sim_a, sim_b)
+    states = []
+    for chunked in (False, True):
+        sim = Simulation(built)
+        sim.chunked = chunked
+        sim.step(777, follow_profile=True)
+        states.append(sim.state())
+    np.testing.assert_array_equal(*states)

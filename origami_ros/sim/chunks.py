@@ -302,7 +302,6 @@ def _pre_step(ctx, cfg, state, time):
             state[S_FOLD_TARGET] = out[0]
     if cfg[C_CONTROLLER] and not _balance(ctx, cfg, state, ctrl):
         return False
-    qpos, qvel = _f64(ctx, A_QPOS), _f64(ctx, A_QVEL)
     if cfg[C_N_MOTORS]:
         if cfg[C_HOLDING]:
             desired = _f64(ctx, A_GOAL)
@@ -310,7 +309,7 @@ def _pre_step(ctx, cfg, state, time):
             desired = _f64(ctx, A_DESIRED)
             _quadratic_into(desired, time, _f64(ctx, A_PIECE_START), _f64(ctx, A_C0), _f64(ctx, A_C1),
                             _f64(ctx, A_C2))
-        pwm_into(ctrl, _i64(ctx, A_DXL_ACT), _f64(ctx, A_DXL_GAIN), desired, qpos, _i64(ctx, A_DXL_QPOS))
+        pwm_into(ctrl, _i64(ctx, A_DXL_ACT), _f64(ctx, A_DXL_GAIN), desired, _f64(ctx, A_QPOS), _i64(ctx, A_DXL_QPOS))
     if cfg[C_HAS_CREASES]:
         _creases(ctx, cfg, state)
     if cfg[C_KEEP_PREVIOUS]:
@@ -710,14 +709,12 @@ class ChunkStepper:
                                  (A_DOF_PARENT, creases._dof_parent), (A_FORCES, creases._forces),
                                  (A_TARGET, creases.table.target)):
                 self._put(index, array)
-        self.state[S_TIMESTEP] = m.opt.timestep
         from .simulation import TOUCHING_M  # (simulation imports this module)
         self.state[S_TOUCHING] = TOUCHING_M
         cfg[C_KEEP_PREVIOUS] = int(cfg[C_N_GENERAL] > 0)
         self._profiles = None
         self._crease_arrays = None
         self._watched: tuple[tuple[int, float, int], ...] = ()
-        self._slot = -1
 
     # --- the context ---------------------------------------------------------------------------
     def _put(self, index: int, array: np.ndarray) -> None:
@@ -746,6 +743,9 @@ class ChunkStepper:
                 self._put(index, array)
         if self._has_motors:
             profiles.positions(float(self._d.time))  # crossing into the next piece, as the step would
+        # the model's timestep may have been changed since the last chunk (the give-up time and the
+        # balance task's clock add it up as MuJoCo does)
+        self.state[S_TIMESTEP] = self._m.opt.timestep
         self.config[C_HOLDING] = int(profiles._holding)
         creases = sim.creases
         if creases is not None:
@@ -756,9 +756,10 @@ class ChunkStepper:
                 self._put(A_DAMPERS, creases.dampers)
                 self._put(A_REST, creases.rest)
 
-    def _chunk_limit(self, follow_profile: bool, most: int = CHUNK_STEPS) -> int:
-        """Steps (at most ``most``) the next chunk may take before Python's next due work: a goal
-        write (with ``follow_profile``) or a motor profile's next piece."""
+    def _chunk_limit(self, follow_profile: bool, most: int | None = None) -> int:
+        """Steps (at most ``most``, default CHUNK_STEPS) the next chunk may take before Python's next
+        due work: a goal write (with ``follow_profile``) or a motor profile's next piece."""
+        most = CHUNK_STEPS if most is None else most
         sim, step_s, now = self.sim, float(self._m.opt.timestep), float(self._d.time)
         limit = _steps_within(sim.motor_profiles._next_change - now, step_s, most) if self._has_motors else most
         writes = sim._goal_writes
@@ -976,9 +977,9 @@ class ChunkStepper:
         self._sync_out()
         return steps, int(state[S_QUIET]), fell
 
-    def balance_supported(self, controller) -> bool:
-        """Whether the callback can run ``controller`` (a ``controllers.BalanceController``): its
-        levers are direct controls (no Dynamixel motor, whose goal writes stay in Python)."""
+    def balance_supported(self) -> bool:
+        """Whether the callback can run a ``controllers.BalanceController`` here: its levers are
+        direct controls (no Dynamixel motor, whose goal writes stay in Python)."""
         sim = self.sim
         return not len(sim._dxl) and len(sim.pattern.actuators) <= len(sim._direct)
 

@@ -180,7 +180,7 @@ class Episode:
         controller = self.controller
         if stepper is None or controller is None:
             return stepper
-        if type(controller) is BalanceController and stepper.balance_supported(controller):
+        if type(controller) is BalanceController and stepper.balance_supported():
             return stepper
         return None
 

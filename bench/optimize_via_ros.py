@@ -60,9 +60,10 @@ def process_cpu_s(pid: int) -> float:
 
 
 def round_trips(node, count: int = 20) -> tuple[float, float]:
-    """Median wall s of a ``set_parameters`` round trip carrying a design, and of a bare service
-    (``set_pause``), to the first sim node, one at a time (the node idle otherwise)."""
-    from rcl_interfaces.srv import SetParameters
+    """Median wall s of an ``evaluate_design`` round trip carrying a design out of range (refused at
+    once: the call without the episode), and of a bare service (``set_pause``), to the first sim
+    node, one at a time (the node idle otherwise)."""
+    from rcl_interfaces.srv import SetParametersAtomically
     from std_srvs.srv import SetBool
 
     from origami_ros.nodes.optimizer_node import _double, _ns, _wait
@@ -73,10 +74,10 @@ def round_trips(node, count: int = 20) -> tuple[float, float]:
         time.sleep(0.05)
     design, bare = [], []
     for i in range(count):
-        request = SetParameters.Request(parameters=[_double("design.fold_angle_deg", WARM_DESIGN[0] + 0.01 * i),
-                                                    _double("design.arm_length_m", WARM_DESIGN[1])])
+        request = SetParametersAtomically.Request(parameters=[_double("design.fold_angle_deg", -1.0 - i),
+                                                              _double("design.arm_length_m", WARM_DESIGN[1])])
         start = time.perf_counter()
-        _wait(client.set_parameters.call_async(request), 10.0)
+        assert not _wait(client.evaluate_service.call_async(request), 10.0).result.successful
         design.append(time.perf_counter() - start)
         start = time.perf_counter()
         _wait(pause.call_async(SetBool.Request(data=True)), 10.0)
@@ -120,6 +121,8 @@ def main() -> int:
     parser.add_argument("--popsize", type=int, default=6)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=3)
+    parser.add_argument("--queue-depth", type=int, default=None,
+                        help="designs each sim node holds at once (default: the optimizer node's QUEUE_DEPTH)")
     parser.add_argument("--serve-in-process", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     settings = dict(runs=1, generations=args.generations, popsize=args.popsize, seed=args.seed, progress=False)
@@ -138,6 +141,8 @@ def main() -> int:
     namespaces, procs = start_sim_nodes(args.workers, "default")
     rclpy.init()
     node = OptimizerNode(OptimizerConfig(namespaces=tuple(namespaces)))
+    for client in node.clients_:
+        client.queue_depth = args.queue_depth or client.queue_depth
     try:
         with tempfile.TemporaryDirectory() as tmp, spinning(node, SIM_WAIT_S):
             # steady state on both sides: each sim node has run an episode (the in-process side is warm)
@@ -168,7 +173,8 @@ def main() -> int:
     print(f"in-process, {args.workers} workers   {statistics.median(local_s):6.2f} s "
           f"({n / statistics.median(local_s):.1f} evaluations/s; runs: {_runs(local_s)})")
     print(f"via ROS, {args.workers} sim nodes    {statistics.median(ros_s):6.2f} s "
-          f"({n / statistics.median(ros_s):.1f} evaluations/s; runs: {_runs(ros_s)})")
+          f"(each holding {node.clients_[0].queue_depth} designs at once; "
+          f"{n / statistics.median(ros_s):.1f} evaluations/s; runs: {_runs(ros_s)})")
     print(f"throughput ratio        {statistics.median(ratios):.3f} (via ROS / in-process; runs: {_runs(ratios)}; "
           f"goal >= 0.95)")
     print(f"CPU s, via ROS / in-process {statistics.median(cpu_ratios):.3f} (runs: {_runs(cpu_ratios)}; every "
@@ -176,7 +182,7 @@ def main() -> int:
     print(f"same results            {'yes' if all(same) else 'NO'} ({sum(same)} of {len(same)} repeats)")
     print(f"this process's CPU per evaluation via ROS {1e3 * statistics.median(own_cpu) / n:.1f} ms (the optimizer: "
           f"CMA-ES, checkpoints, the service clients and their executor)")
-    print(f"round trip to an idle sim node: set_parameters with a design {1e3 * design_trip:.2f} ms, a bare "
+    print(f"round trip to an idle sim node: a refused evaluate_design {1e3 * design_trip:.2f} ms, a bare "
           f"service (set_pause) {1e3 * bare_trip:.2f} ms (median of 20)")
     return 0
 

@@ -145,7 +145,7 @@ def test_sim_nodes_on_another_host_serve_sweep_and_optimize_with_in_process_resu
                 _stop(proc)
         logs = [(tmp_path / f"{ns}.log").read_text() for ns in SIM_NAMESPACES]
     # the nodes in A did the work (each was sent designs), and B started none of its own
-    assert all("design now" in log for log in logs), logs
+    assert all("evaluate_design: first request" in log for log in logs), logs
     assert _sweep_rows(tmp_path / "ros_sweep") == _sweep_rows(local_sweep)
     assert len(_sweep_rows(local_sweep)) == Grid.parse(GRID).size
     assert _candidates(tmp_path / "ros_opt") == _candidates(local_opt)

@@ -71,19 +71,15 @@ def _answered(response):
     return future
 
 
-def _client(reply: str, namespace: str = "sim0"):
-    """A fake sim node client whose services answer at once: design accepted, ``reply`` from evaluate."""
+def _client(reply: str, namespace: str = "sim0", successful: bool = True):
+    """A fake sim node client whose evaluate_design answers at once with ``reply``."""
     from types import SimpleNamespace
 
     from rcl_interfaces.msg import SetParametersResult
-    from rcl_interfaces.srv import SetParameters
-    from std_srvs.srv import Trigger
+    from rcl_interfaces.srv import SetParametersAtomically
 
-    return SimpleNamespace(
-        namespace=namespace,
-        set_parameters=SimpleNamespace(call_async=lambda request: _answered(SetParameters.Response(
-            results=[SetParametersResult(successful=True)] * 2))),
-        evaluate=SimpleNamespace(call_async=lambda request: _answered(Trigger.Response(success=True, message=reply))))
+    return SimpleNamespace(namespace=namespace, evaluate_service=SimpleNamespace(call_async=lambda request: _answered(
+        SetParametersAtomically.Response(result=SetParametersResult(successful=successful, reason=reply)))))
 
 
 def test_a_non_finite_distance_scores_zero_instead_of_failing_the_node():
@@ -98,15 +94,18 @@ def test_a_non_finite_distance_scores_zero_instead_of_failing_the_node():
     assert "not finite" in info["error"]
 
 
-@pytest.mark.parametrize("reply, reason", [
-    ("not json", "malformed JSON"),
-    (json.dumps({"metrics": {"distance_m": 0.4}, "stable": True}), "field 'fold_angle_deg' is missing"),
+@pytest.mark.parametrize("reply, successful, reason", [
+    ("not json", True, "malformed JSON"),
+    (json.dumps({"metrics": {"distance_m": 0.4}, "stable": True}), True, "field 'fold_angle_deg' is missing"),
+    (json.dumps({"metrics": {}, "stable": False}), False, "field 'fold_angle_deg' is missing"),
+    ("evaluate_design: design.arm_length_m: 0.5 is outside [0.08, 0.18] m", False,
+     "sim0: design refused: evaluate_design: design.arm_length_m: 0.5 is outside"),
 ])
-def test_a_malformed_reply_is_a_node_failure_with_its_reason(reply, reason):
+def test_a_malformed_or_refused_reply_is_a_node_failure_with_its_reason(reply, successful, reason):
     from origami_ros.nodes.optimizer_node import evaluate_on
 
     with pytest.raises(RuntimeError, match=reason):
-        evaluate_on(_client(reply), (130.0, 0.11), timeout_s=1.0)
+        evaluate_on(_client(reply, successful=successful), (130.0, 0.11), timeout_s=1.0)
 
 
 class _Evaluator:
@@ -207,6 +206,56 @@ def test_remote_map_streams_the_first_result_before_the_last_is_done():
     first = next(stream)          # returns while the second design is still held
     release.set()
     assert first.fold_angle_deg == 100.0 and next(stream).fold_angle_deg == 101.0
+
+
+@pytest.mark.timeout(20)
+def test_remote_map_ends_with_its_last_result_not_a_poll_period_later(monkeypatch):
+    import time as time_
+
+    from origami_ros.optimize import parallel
+
+    def taking(seconds: float):
+        def answer(x):
+            time_.sleep(seconds)
+            return _throw(x)
+        return answer
+
+    # the fast evaluator runs out of work while the slow one holds the last design: were it then to
+    # wait for work with a timeout, every map would end that much late (here past the test's timeout)
+    monkeypatch.setattr(parallel, "POLL_S", 60.0)
+    remote = parallel.RemoteMap([_Evaluator("fast", taking(0.01)), _Evaluator("slow", taking(0.1))], timeout_s=5.0,
+                                retries=0, log=lambda text: None)
+    for generation in range(3):
+        designs = [(100.0 + generation + i, 0.1) for i in range(4)]
+        assert [e.fold_angle_deg for e in remote.evaluations(designs, "default")] == [x[0] for x in designs]
+
+
+@pytest.mark.timeout(30)
+@pytest.mark.parametrize("queue_depth", [1, 2])
+def test_remote_map_holds_queue_depth_designs_per_evaluator(queue_depth):
+    import threading
+    import time as time_
+
+    from origami_ros.optimize.parallel import RemoteMap
+
+    lock, running, most = threading.Lock(), [0], [0]
+
+    def counted(x):
+        with lock:
+            running[0] += 1
+            most[0] = max(most[0], running[0])
+        time_.sleep(0.02)
+        with lock:
+            running[0] -= 1
+        return _throw(x)
+
+    evaluator = _Evaluator("a", counted)
+    evaluator.queue_depth = queue_depth
+    designs = [(100.0 + i, 0.1) for i in range(8)]
+    evaluations = list(RemoteMap([evaluator], timeout_s=5.0, retries=0, log=lambda text: None)
+                       .evaluations(designs, "default"))
+    assert [(e.fold_angle_deg, e.arm_length_m) for e in evaluations] == designs
+    assert most[0] == queue_depth
 
 
 @pytest.mark.parametrize("argv, reason", [

@@ -505,6 +505,63 @@ def test_evaluate_follows_a_design_set_through_the_parameter_service(ros):
     assert reply.success and "rebuilt" in reply.message
 
 
+def _design_request(**values):
+    from rcl_interfaces.srv import SetParametersAtomically
+
+    def value(v):
+        if isinstance(v, str):
+            return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+
+    return SetParametersAtomically.Request(parameters=[ParameterMsg(name=name.replace("__", "."), value=value(v))
+                                                       for name, v in values.items()])
+
+
+def test_evaluate_design_runs_the_design_it_carries_and_leaves_the_nodes_own(ros):
+    from rcl_interfaces.srv import GetParameters, SetParametersAtomically
+
+    from origami_ros.optimize.objective import Evaluation, evaluate
+
+    def own_fold_angle() -> float:
+        reply = ros.call(GetParameters, "sim_node/get_parameters", GetParameters.Request(names=["design.fold_angle_deg"]))
+        return reply.values[0].double_value
+
+    before = own_fold_angle()
+    # two calls queued at once: each reply is the episode of its own design
+    client = ros.node.create_client(SetParametersAtomically, "evaluate_design")
+    try:
+        assert client.wait_for_service(timeout_sec=SERVICE_S)
+        designs = [(140.0, 0.12), (160.0, 0.1)]
+        futures = [client.call_async(_design_request(design__fold_angle_deg=a, design__arm_length_m=b))
+                   for a, b in designs]
+        wait_for(lambda: all(f.done() for f in futures), 120.0, what="two queued evaluate_design replies")
+    finally:
+        ros.node.destroy_client(client)
+    for (a, b), future in zip(designs, futures):
+        reply = json.loads(future.result().result.reason)
+        assert reply["design"] == {"fold_angle_deg": a, "arm_length_m": b}
+        assert Evaluation.from_dict(reply).distance_m == pytest.approx(evaluate(a, b).distance_m, abs=1e-9)
+    # a parameter left out takes the node's own value; the node's own design is unchanged
+    reply = json.loads(ros.call(SetParametersAtomically, "evaluate_design",
+                                _design_request(design__arm_length_m=0.12), 60.0).result.reason)
+    assert reply["design"] == {"fold_angle_deg": before, "arm_length_m": 0.12}
+    assert own_fold_angle() == before
+
+
+@pytest.mark.parametrize("values, reason", [
+    ({"design__fold_angle_deg": 300.0}, "design.fold_angle_deg: 300 is outside [100, 226] deg"),
+    ({"design__wing_span_m": 0.1}, "wing_span_m"),
+    ({"design__arm_length_m": "long"}, "design.arm_length_m: expected a finite number"),
+    ({"preset": 1.0}, "'preset' is not a design parameter"),
+])
+def test_evaluate_design_refuses_a_bad_design_in_one_line_and_runs_nothing(ros, values, reason):
+    from rcl_interfaces.srv import SetParametersAtomically
+
+    result = ros.call(SetParametersAtomically, "evaluate_design", _design_request(**values)).result
+    assert not result.successful
+    assert reason in result.reason and result.reason.startswith("evaluate_design: ") and "\n" not in result.reason
+
+
 def test_design_parameters_carry_the_registrys_ranges_and_stay_doubles(ros):
     from rcl_interfaces.srv import DescribeParameters, GetParameters
 

@@ -1,13 +1,15 @@
-"""optimizer_node: CMA-ES over the catapult's design through `evaluate` calls to sim nodes.
+"""optimizer_node: CMA-ES over the catapult's design through `evaluate_design` calls to sim nodes.
 
 The optimizer itself is the in-process one (origami_ros.optimize.cmaes, with its checkpoints and
 log); only the map over a generation's candidates changes: each candidate goes to a free sim node
 (any number, by namespace, on this machine or others of the same ROS domain), which gets the design
-through the standard parameter service (`<ns>/sim_node/set_parameters`, `design.<name>`) and runs
-one episode (`<ns>/evaluate`), whose reply is read back as an ``Evaluation`` and scored by the
-objective's own rule (``CatapultObjective.outcome``), never rescored here. The map over the nodes
+with its call (`<ns>/evaluate_design`: rcl_interfaces/SetParametersAtomically, `design.<name>`)
+and runs one episode, whose reply is read back as an ``Evaluation`` and scored by the objective's own
+rule (``CatapultObjective.outcome``), never rescored here. The map over the nodes
 is ``optimize.parallel.RemoteMap``: a node that fails, times out or replies malformed JSON costs a
-retry on another node, not the run; when no sim node is ready for ``timeout_s`` while nothing is
+retry on another node, not the run. Each node holds QUEUE_DEPTH designs at once: since every call
+carries its design, the next one waits in the node's queue while the current one runs, and the node
+never idles for a round trip; when no sim node is ready for ``timeout_s`` while nothing is
 being evaluated, the map stops with a TimeoutError naming the nodes.
 
 Every timeout here is wall time (``time.monotonic``), never the node's ROS clock: the sim nodes an
@@ -28,14 +30,17 @@ from typing import Iterator, Sequence
 
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String
-from std_srvs.srv import Trigger
 
 from ..optimize.objective import DEFAULT_PRESET, PARAMETER_NAMES, Evaluation
 from ..optimize.parallel import RemoteMap
+
+# designs held by one sim node at once: one running, one waiting in its queue (more only lengthens
+# the tail of a generation, when another node could have taken the waiting one)
+QUEUE_DEPTH = 2
 
 
 @dataclass(frozen=True)
@@ -59,17 +64,19 @@ def _ns(namespace: str) -> str:
 
 
 class SimNodeClient:
-    """Clients for one sim node: set the design, run an episode; an ``optimize.parallel.RemoteEvaluator``."""
+    """The client of one sim node's ``evaluate_design``; an ``optimize.parallel.RemoteEvaluator``
+    holding QUEUE_DEPTH designs at once."""
+
+    queue_depth = QUEUE_DEPTH
 
     def __init__(self, node: Node, namespace: str, group):
-        base = _ns(namespace)
         self.namespace = namespace
         self.name = namespace or "/"
-        self.set_parameters = node.create_client(SetParameters, f"{base}/sim_node/set_parameters", callback_group=group)
-        self.evaluate = node.create_client(Trigger, f"{base}/evaluate", callback_group=group)
+        self.evaluate_service = node.create_client(SetParametersAtomically, f"{_ns(namespace)}/evaluate_design",
+                                           callback_group=group)
 
     def ready(self) -> bool:
-        return self.set_parameters.service_is_ready() and self.evaluate.service_is_ready()
+        return self.evaluate_service.service_is_ready()
 
     def evaluate_design(self, x: Sequence[float], timeout_s: float) -> Evaluation:
         return evaluate_on(self, x, timeout_s)
@@ -92,23 +99,23 @@ def _double(name: str, value: float) -> Parameter:
 
 
 def evaluate_on(client: SimNodeClient, x: Sequence[float], timeout_s: float) -> Evaluation:
-    """Send design x = (theta deg, l m) to one sim node and run an episode; its Evaluation.
+    """Run one episode of design x = (theta deg, l m) on one sim node (one ``evaluate_design``
+    call); its Evaluation.
 
-    Raises (a node failure, retried elsewhere) when the design is refused, a call times out, or the
+    Raises (a node failure, retried elsewhere) when the design is refused, the call times out, or the
     reply is not an Evaluation's JSON. A non-finite distance comes back as a failed Evaluation with
     distance 0 and the reason in ``error``: the design scored nothing, the node did not fail.
     """
     where = client.namespace or "/"
-    request = SetParameters.Request(parameters=[_double(f"design.{n}", v) for n, v in zip(PARAMETER_NAMES, x)])
-    answer = _wait(client.set_parameters.call_async(request), timeout_s)
-    refused = [r.reason for r in answer.results if not r.successful]
-    if refused:
-        raise RuntimeError(f"{where}: design refused: {'; '.join(refused)}")
-    reply = _wait(client.evaluate.call_async(Trigger.Request()), timeout_s)
+    request = SetParametersAtomically.Request(
+        parameters=[_double(f"design.{n}", v) for n, v in zip(PARAMETER_NAMES, x)])
+    result = _wait(client.evaluate_service.call_async(request), timeout_s).result
     try:
-        evaluation = Evaluation.from_dict(json.loads(reply.message))
+        evaluation = Evaluation.from_dict(json.loads(result.reason))
     except ValueError as error:  # json.JSONDecodeError is a ValueError
-        raise RuntimeError(f"{where}: evaluate replied malformed JSON ({error})") from None
+        if not result.successful and not result.reason.lstrip().startswith("{"):  # a refusal: a plain line
+            raise RuntimeError(f"{where}: design refused: {result.reason}") from None
+        raise RuntimeError(f"{where}: evaluate_design replied malformed JSON ({error})") from None
     if not math.isfinite(evaluation.distance_m):
         error = "; ".join(e for e in (evaluation.error, "distance_m was not finite") if e)
         evaluation = Evaluation(evaluation.fold_angle_deg, evaluation.arm_length_m, 0.0, evaluation.stable, False,

@@ -29,8 +29,9 @@ Topics (relative names, so a namespace moves the set; SI units, radians):
   ``motors.limits.MOTOR_COMMAND_LIMITS.max_step_rad`` from its current target, or sent while a
   profile runs, is refused with a logged reason and never applied (the Dynamixel node's rules).
 
-Services: ``reset``, ``set_pause``, ``step``, ``run_profile``, ``evaluate`` (std_srvs; see each
-handler). ``evaluate`` replies an ``optimize.objective.Evaluation``'s dict (read back with
+Services: ``reset``, ``set_pause``, ``step``, ``run_profile``, ``evaluate`` (std_srvs) and
+``evaluate_design`` (rcl_interfaces/SetParametersAtomically: ``evaluate`` for the design the request
+carries, this call only); see each handler. ``evaluate`` replies an ``optimize.objective.Evaluation``'s dict (read back with
 ``Evaluation.from_dict``) plus the node's context (``pattern``, ``design``, ``metrics``, ``rebuilt``,
 ...). Design parameters ``design.<name>`` (the design registry's, ``origami_ros.designs``, with
 their ranges in the descriptors' ``floating_point_range``; an integer set to one is stored as a
@@ -57,6 +58,7 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Point, Pose, PoseArray
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -244,6 +246,7 @@ class SimNode(Node):
         self.family = family_for_pattern(self.config.pattern)
         self._design = dict(self.config.design)           # current design.* values (under live.lock)
         self._design_logged = False                       # a design change was logged at info
+        self._evaluate_design_logged = False              # an evaluate_design request was logged at info
         self._live_design = dict(self._design)            # design the live model was built with
         self.live = LiveSimulation(self._build(self._live_design), self.config.real_time_factor,
                                    start_paused=self.config.start_paused, on_divergence=self._on_divergence)
@@ -275,6 +278,9 @@ class SimNode(Node):
         self.create_service(Trigger, "step", self._on_step, callback_group=services)
         self.create_service(Trigger, "run_profile", self._on_run_profile, callback_group=services)
         self.create_service(Trigger, "evaluate", self._on_evaluate, callback_group=evaluation)
+        # the same group: one episode at a time, and a queued evaluate_design waits in DDS, not here
+        self.create_service(SetParametersAtomically, "evaluate_design", self._on_evaluate_design,
+                            callback_group=evaluation)
         # the physics thread publishes every topic when its period is due (wall clock): an executor
         # timer costs about a millisecond of Python per wake-up, ten times what a publish does
         self._periods = {"joints": 1.0 / self.config.publish_rate_hz, "flex": 1.0 / self.config.flex_rate_hz}
@@ -409,17 +415,69 @@ class SimNode(Node):
         return response
 
     def _on_evaluate(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        """One episode of the task with the current design on a separate Simulation.
+        """One episode of the task with the current design (``_evaluate``)."""
+        with self.live.lock:
+            design = dict(self._design)
+        response.success, response.message = self._evaluate(design)
+        return response
 
-        The reply is JSON: for the catapult family an ``Evaluation.to_dict()`` (scored by
+    def _on_evaluate_design(self, request: SetParametersAtomically.Request,
+                            response: SetParametersAtomically.Response) -> SetParametersAtomically.Response:
+        """One episode of the task with the design in the request, for this call only.
+
+        The request's parameters are ``design.<name>`` values (double or integer, each in its range;
+        a name not given takes the node's current value); the node's own design parameters are not
+        changed, so optimizers sharing a node cannot change each other's designs, and a client may
+        queue its next design while this one runs. ``result.successful`` and ``result.reason`` are
+        ``evaluate``'s ``success`` and JSON ``message``; a refused request has ``successful`` false and
+        the reason as a plain line (not JSON), and runs nothing.
+        """
+        design, refusal = self._requested_design(request.parameters)
+        if refusal:
+            response.result = SetParametersResult(successful=False, reason=refusal)
+            return response
+        if not self._evaluate_design_logged:  # the first at info; a study sends one per evaluation
+            self._evaluate_design_logged = True
+            self.get_logger().info(f"evaluate_design: first request, design {design} (later ones are not logged)")
+        success, message = self._evaluate(design)
+        response.result = SetParametersResult(successful=success, reason=message)
+        return response
+
+    def _requested_design(self, parameters) -> tuple[dict[str, float], str]:
+        """The design of an ``evaluate_design`` request (rcl_interfaces/Parameter messages over the
+        node's current design) and '', or ({}, the reason naming the parameter) when it is refused."""
+        if self.family is None:
+            return {}, f"evaluate_design: pattern '{self.config.pattern}' has no design parameters"
+        with self.live.lock:
+            design = dict(self._design)
+        given = set()
+        for message in parameters:
+            try:
+                value = Parameter.from_parameter_msg(message).value
+            except ValueError:  # a type number rclpy does not know
+                return {}, f"evaluate_design: {message.name} has an unknown parameter type {message.value.type}"
+            name = message.name[len(DESIGN_PREFIX):] if message.name.startswith(DESIGN_PREFIX) else message.name
+            error = check_design_value(self.family, name, value) if message.name.startswith(DESIGN_PREFIX) \
+                else f"'{message.name}' is not a design parameter (they are {DESIGN_PREFIX}<name>)"
+            if not error and name in given:
+                error = f"{message.name} is given twice"
+            if error:
+                return {}, f"evaluate_design: {error}"
+            given.add(name)
+            design[name] = float(value)
+        return design, ""
+
+    def _evaluate(self, design: dict[str, float]) -> tuple[bool, str]:
+        """One episode of the task with ``design`` on a separate Simulation (cached per design);
+        returns (success: the episode ran without diverging, the reply's JSON).
+
+        The JSON: for the catapult family an ``Evaluation.to_dict()`` (scored by
         ``optimize.objective.score_throw``, the same rule as in-process), with the node's context
         beside it: ``pattern``, ``design``, ``metrics`` (the task's read-outs), ``rebuilt``, ``steps``,
         ``episode_wall_time_s``, ``max_edge_strain``, ``warnings``. Other patterns carry the context
         with ``stable``, ``sim_time_s``, ``wall_time_s`` and ``error``.
         """
         start = time.perf_counter()
-        with self.live.lock:
-            design = dict(self._design)
         key = tuple(sorted(design.items()))
         context: dict[str, Any] = {"pattern": self.config.pattern, "design": design, "preset": self.config.preset}
         rebuilt = self._eval_cache is None or self._eval_cache[0] != key
@@ -438,8 +496,7 @@ class SimNode(Node):
             if self._is_throw_study():
                 context.update(failed_throw(design, self.config.preset, reason, time.perf_counter() - start).to_dict())
             context["wall_time_s"] = time.perf_counter() - start
-            response.success, response.message = False, json.dumps(jsonable(context))
-            return response
+            return False, json.dumps(jsonable(context))
         if not report.stable:
             self._eval_cache = None  # the diverged instance is dropped; the next evaluate builds afresh
             self.live.count_divergence(f"evaluate {report.divergence}")
@@ -452,8 +509,7 @@ class SimNode(Node):
         if self._is_throw_study():
             context.update(score_throw(design, report, self.config.preset, time.perf_counter() - start).to_dict())
         context.setdefault("wall_time_s", time.perf_counter() - start)
-        response.success, response.message = bool(context["stable"]), json.dumps(jsonable(context))
-        return response
+        return bool(context["stable"]), json.dumps(jsonable(context))
 
     def _is_throw_study(self) -> bool:
         """The catapult family: its evaluations are the design study's Evaluations."""

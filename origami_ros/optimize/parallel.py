@@ -53,6 +53,9 @@ class RemoteEvaluator(Protocol):
     not). evaluate_design(x, timeout_s): the Evaluation of design x = (theta deg, l m); raises
     when the evaluator failed (a timeout, a refusal, a malformed reply), so the design is retried
     elsewhere; a design that scored nothing is a failed Evaluation, not an exception.
+    queue_depth: how many designs it may hold at once (optional, 1 if absent): more than one where
+    the evaluator queues them and each call carries its own design, so it starts the next one
+    without waiting for a round trip.
     """
 
     name: str
@@ -62,11 +65,17 @@ class RemoteEvaluator(Protocol):
     def evaluate_design(self, x: Sequence[float], timeout_s: float) -> Evaluation: ...
 
 
+def queue_depth_of(evaluator: RemoteEvaluator) -> int:
+    """How many designs ``evaluator`` may hold at once (its ``queue_depth``, else 1)."""
+    return max(1, int(getattr(evaluator, "queue_depth", 1)))
+
+
 class RemoteMap:
     """A map over remote evaluators, results in the order of the designs, streamed as they come.
 
-    Each evaluator takes the next design when it is free (one thread each), so a fast machine takes
-    more. An evaluator that fails costs the design a retry on another one and sits out RETIRE_S;
+    Each evaluator takes the next design when it has room (``queue_depth`` threads each, a call
+    at a time per thread), so a fast machine takes more; a call's timeout is ``timeout_s`` times
+    the depth, since it may wait behind the evaluator's other designs. An evaluator that fails costs the design a retry on another one and sits out RETIRE_S;
     a design that fails ``retries + 1`` times is a failed throw with the reason. When no evaluator
     is ready for ``timeout_s`` while nothing is being evaluated, the map raises TimeoutError naming
     them (one that is not ready costs no try, so without this bound dead nodes would hang the run).
@@ -117,10 +126,10 @@ class RemoteMap:
                 with changed:
                     if finished():
                         return
-                try:
-                    i, x, tries = work.get(timeout=POLL_S)
-                except queue.Empty:
-                    continue
+                item = work.get()
+                if item is None:  # the map is over (see the end of _stream)
+                    return
+                i, x, tries = item
                 if time.monotonic() < self._retired_until[key] or not evaluator.ready():
                     work.put((i, x, tries))
                     with changed:
@@ -136,7 +145,7 @@ class RemoteMap:
                     state["in_flight"] += 1
                 value = None
                 try:
-                    evaluation = evaluator.evaluate_design(x, self.timeout_s)
+                    evaluation = evaluator.evaluate_design(x, self.timeout_s * queue_depth_of(evaluator))
                     if evaluation.preset != preset:
                         raise RuntimeError(f"it evaluates at preset '{evaluation.preset}', this run's is '{preset}'")
                     value = (evaluation, evaluator.name)
@@ -156,8 +165,8 @@ class RemoteMap:
                             state["done"] += 1
                         changed.notify_all()
 
-        threads = [threading.Thread(target=run, args=(e,), name=f"remote map {e.name}", daemon=True)
-                   for e in self.evaluators]
+        threads = [threading.Thread(target=run, args=(e,), name=f"remote map {e.name} {k}", daemon=True)
+                   for e in self.evaluators for k in range(queue_depth_of(e))]
         for t in threads:
             t.start()
         try:
@@ -173,5 +182,9 @@ class RemoteMap:
             with changed:  # a consumer that stops early (or an error) ends the threads too
                 state["closed"] = True
                 changed.notify_all()
+            # a thread waiting for work wakes at once to end (a timed wait here cost every map call
+            # up to that time: a generation's worth of evaluations, at the sweep's speeds)
+            for _ in threads:
+                work.put(None)
             for t in threads:
                 t.join()

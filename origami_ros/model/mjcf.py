@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import nnls
@@ -258,6 +259,189 @@ def effective_metric_iterations(stiffness: np.ndarray, masses: np.ndarray, setti
     return int(np.ceil(np.sqrt(1.0 + ratio) * np.log(2.0 / tol)))
 
 
+Attributes = tuple[tuple[str, str], ...]
+
+
+@dataclass(frozen=True)
+class MjcfStructure:
+    """Everything of a model's MJCF text but what moves with its key points: the text is this with
+    ``slots`` values filled in (``mjcf_text``), so designs that differ only in positions share it.
+
+    Each field is what the document writes, as text: names, settings, the motors' frames, the point
+    bodies' joints, the objects, the flexes' bodies and triangles, the actuators. What moves (the
+    slots, in document order): the option's iteration cap; each point body's position, mass and
+    diagonal inertia (the motors' carried bodies, then the world's); each object's position and
+    orientation; each flex's damping time.
+    motors: (body, pivot, axis, range, armature, horn geom, horn mass, carried bodies) per motor.
+    world_bodies: (body, ((joint, axis, range or None), ...)) per point body on the world.
+    objects: (body, free joint or None, the geom's attributes) per object.
+    flexes: (flex, contact, elasticity less its damping) attributes per panel.
+    actuators: (tag, attributes) per actuator, the pattern's then the motors'.
+    """
+
+    model_name: str
+    header: str
+    option: Attributes
+    disabled: Attributes
+    ground: Attributes
+    motors: tuple[tuple, ...]
+    world_bodies: tuple[tuple[str, tuple[tuple[str, str, str | None], ...]], ...]
+    objects: tuple[tuple[str, str | None, Attributes], ...]
+    flexes: tuple[tuple[Attributes, Attributes, Attributes], ...]
+    actuators: tuple[tuple[str, Attributes], ...]
+
+    @property
+    def slots(self) -> int:
+        """How many values the text takes."""
+        bodies = sum(len(m[7]) for m in self.motors) + len(self.world_bodies)
+        return 1 + 3 * bodies + 2 * len(self.objects) + len(self.flexes)
+
+
+# Stands for a value in a cached template: a character no attribute or name of the text can hold
+# (names are checked against NAME_CHARACTERS, and numbers never hold it), so the serialized
+# template splits at exactly its slots; ``mjcf_text`` checks the count all the same.
+_SLOT = "\x00"
+# Templates kept (least recently used dropped): a study builds one structure per mesh topology,
+# and the catapult's designs have a handful; each template is about 10 kB.
+TEMPLATE_CACHE_SIZE = 64
+
+
+def _local_elements(pm) -> list[int]:
+    """A panel's triangles (T * 3,) in its own vertex numbering, as its flex's ``element`` lists them."""
+    local = {v: k for k, v in enumerate(pm.vertices)}
+    return [local[int(v)] for v in pm.triangles.reshape(-1)]
+
+
+def _actuator_elements(pattern: CreasePattern, settings: SimSettings, first_of: dict[str, str]
+                       ) -> tuple[tuple[str, Attributes], ...]:
+    """(tag, attributes) of every actuator: the pattern's position actuators, then its motors'.
+    Raises PatternError for a Dynamixel under an integrator that cannot take its back-EMF."""
+    out = []
+    for act in pattern.actuators:
+        attrs = dict(name=names.actuator(act.name), joint=names.key_point_joint(first_of[act.key_point], act.axis),
+                     kp=f"{act.kp:g}", kv=f"{act.kv:g}", ctrlrange=_fmt(act.ctrl_range))
+        if act.force_limit > 0:
+            attrs["forcerange"] = _fmt([-act.force_limit, act.force_limit])
+        out.append(("position", tuple(attrs.items())))
+    for motor in pattern.motors:
+        if motor.model == IDEAL_MODEL:
+            attrs = dict(name=names.motor(motor.name), joint=names.motor(motor.name), kp=f"{motor.kp:g}",
+                         kv=f"{motor.kv:g}", ctrlrange=_fmt(motor.ctrl_range))
+            if motor.force_limit > 0:
+                attrs["forcerange"] = _fmt([-motor.force_limit, motor.force_limit])
+            out.append(("position", tuple(attrs.items())))
+            continue
+        # a Dynamixel: ctrl is the PWM duty in [-1, 1] (Simulation computes it each step from the
+        # firmware's profile and P controller); force = stall_torque * duty - (stall_torque /
+        # no_load_speed) * qdot, the DC motor's torque-speed line (motors.dynamixel). The discrete
+        # integrator takes the velocity bias implicitly, as it must: inertia / slope is ~40 us.
+        if settings.integrator in ("Euler", "RK4"):
+            raise PatternError(Problem(f"motor '{motor.name}'", f"a Dynamixel motor needs an integrator that "
+                                       f"takes its back-EMF implicitly (discrete, implicit, implicitfast), "
+                                       f"not {settings.integrator}: its ~40 us time constant diverges"))
+        dxl = model_named(motor.model)
+        out.append(("general", (("name", names.motor(motor.name)), ("joint", names.motor(motor.name)),
+                                ("ctrlrange", "-1 1"), ("gainprm", f"{dxl.stall_torque:.9g}"), ("biastype", "affine"),
+                                ("biasprm", f"0 0 {-dxl.back_emf_damping:.9g}"))))
+    return tuple(out)
+
+
+def write_mjcf(structure: MjcfStructure, values: list[str]) -> str:
+    """The MJCF text of ``structure`` with ``values`` (``structure.slots`` strings, document order)
+    in its slots, written through ElementTree: the text as a fresh build writes it."""
+    value = iter(values)
+    root = ET.Element("mujoco", model=structure.model_name)
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    option_attrs = dict(structure.option)
+    option = ET.SubElement(root, "option", timestep=option_attrs["timestep"], integrator=option_attrs["integrator"],
+                           solver=option_attrs["solver"], iterations=next(value),
+                           tolerance=option_attrs["tolerance"], cone=option_attrs["cone"],
+                           gravity=option_attrs["gravity"])
+    if structure.disabled:
+        ET.SubElement(option, "flag", **dict(structure.disabled))
+    visual = ET.SubElement(root, "visual")
+    ET.SubElement(visual, "global", offwidth="1280", offheight="960")
+    ET.SubElement(visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.45 0.45 0.45", specular="0 0 0")
+    asset = ET.SubElement(root, "asset")
+    ET.SubElement(asset, "texture", name="sky", type="skybox", builtin="gradient", rgb1="0.75 0.85 0.95",
+                  rgb2="0.98 0.98 1.0", width="64", height="64")
+    ET.SubElement(asset, "texture", name="grid", type="2d", builtin="checker", rgb1="0.92 0.92 0.92",
+                  rgb2="0.82 0.82 0.85", width="256", height="256")
+    # 5 cm squares, so distances can be read off a picture
+    ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="20 20", texuniform="true",
+                  reflectance="0")
+    world = ET.SubElement(root, "worldbody")
+    # a directional light without shadows: shadow maps over a 4 m ground speckle on the CPU renderer
+    ET.SubElement(world, "light", pos="0.5 -0.5 1.5", dir="-0.3 0.3 -1", directional="true", diffuse="0.5 0.5 0.5",
+                  castshadow="false")
+    # the ground sits one flex radius below z = 0, so a flat sheet at z = 0 rests on it without overlap
+    ET.SubElement(world, "geom", name=names.GROUND, type="plane", size="2 2 0.05", material="grid",
+                  **dict(structure.ground))
+
+    def add_point_body(parent: ET.Element, body: str, joints) -> None:
+        el = ET.SubElement(parent, "body", name=body, pos=next(value))
+        for joint, axis, limits in joints:
+            attrs = dict(name=joint, type="slide", axis=axis)
+            if limits is not None:
+                attrs["range"] = limits
+            ET.SubElement(el, "joint", **attrs)
+        ET.SubElement(el, "inertial", pos="0 0 0", mass=next(value), diaginertia=next(value))
+
+    for body, pivot, axis, ctrl_range, armature, horn, horn_mass, carried in structure.motors:
+        mbody = ET.SubElement(world, "body", name=body, pos=pivot)
+        ET.SubElement(mbody, "joint", name=body, type="hinge", axis=axis, range=ctrl_range, armature=armature,
+                      damping="0")
+        ET.SubElement(mbody, "geom", name=horn, type="cylinder", size="0.006 0.01", zaxis=axis, mass=horn_mass,
+                      rgba="0.15 0.15 0.18 1", contype="0", conaffinity="0")
+        for carried_body in carried:
+            add_point_body(mbody, carried_body, ())
+    for body, joints in structure.world_bodies:
+        add_point_body(world, body, joints)
+    for body, joint, geom in structure.objects:
+        ob = ET.SubElement(world, "body", name=body, pos=next(value), quat=next(value))
+        if joint is not None:
+            ET.SubElement(ob, "freejoint", name=joint)
+        ET.SubElement(ob, "geom", **dict(geom))
+
+    deformable = ET.SubElement(root, "deformable")
+    for flex_attrs, contact, elasticity in structure.flexes:
+        flex = ET.SubElement(deformable, "flex", **dict(flex_attrs))
+        ET.SubElement(flex, "contact", **dict(contact))
+        ET.SubElement(flex, "elasticity", **dict(elasticity), damping=next(value))
+
+    if structure.actuators:
+        actuators = ET.SubElement(root, "actuator")
+        for tag, attrs in structure.actuators:
+            ET.SubElement(actuators, tag, **dict(attrs))
+
+    ET.indent(root, space="  ")
+    return structure.header + ET.tostring(root, encoding="unicode") + "\n"
+
+
+@lru_cache(maxsize=TEMPLATE_CACHE_SIZE)
+def mjcf_template(structure: MjcfStructure) -> tuple[str, ...] | None:
+    """The text of ``structure`` cut at its slots (``structure.slots + 1`` pieces), or None where
+    it cannot be cut so (a name holding the slot character). A pure function of ``structure``,
+    cached; lru_cache is safe to call from several threads at once."""
+    pieces = tuple(write_mjcf(structure, [_SLOT] * structure.slots).split(_SLOT))
+    return pieces if len(pieces) == structure.slots + 1 else None
+
+
+def mjcf_text(structure: MjcfStructure, values: list[str]) -> str:
+    """The MJCF text of ``structure`` with ``values`` in its slots, from the cached template: the
+    same text as ``write_mjcf`` writes, without building and serializing the element tree again."""
+    if len(values) != structure.slots:
+        raise ValueError(f"{structure.model_name}: {len(values)} values for {structure.slots} slots")
+    pieces = mjcf_template(structure)
+    if pieces is None:
+        return write_mjcf(structure, values)
+    out = [pieces[0]]
+    for value, piece in zip(values, pieces[1:]):
+        out.append(value)
+        out.append(piece)
+    return "".join(out)
+
+
 def build_model(pattern: CreasePattern, settings: SimSettings | None = None,
                 refinement: Refinement | None = None, all_effects: bool = False,
                 panels: tuple[Panel, ...] | None = None) -> BuiltModel:
@@ -348,133 +532,75 @@ def build_model(pattern: CreasePattern, settings: SimSettings | None = None,
         point_mass = np.array([max(body_mass[b], settings.min_key_point_mass) for b in rows])
         iterations = max(iterations, effective_metric_iterations(stiffness, point_mass, settings))
 
-    root = ET.Element("mujoco", model=names.model(pattern.name))
-    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
-    option = ET.SubElement(root, "option", timestep=f"{settings.timestep:g}", integrator=settings.integrator,
-                           solver=settings.solver, iterations=str(iterations),
-                           tolerance=f"{settings.tolerance:g}", cone=settings.cone, gravity=_fmt(gravity))
+    solref = f"{settings.contact_timeconst:g} {settings.contact_dampratio:g}"
     disabled = {}
     if not pairs:
         disabled["contact"] = "disable"
     if not effects.gravity:
         disabled["gravity"] = "disable"
-    if disabled:
-        ET.SubElement(option, "flag", **disabled)
-    visual = ET.SubElement(root, "visual")
-    ET.SubElement(visual, "global", offwidth="1280", offheight="960")
-    ET.SubElement(visual, "headlight", ambient="0.35 0.35 0.35", diffuse="0.45 0.45 0.45", specular="0 0 0")
-    asset = ET.SubElement(root, "asset")
-    ET.SubElement(asset, "texture", name="sky", type="skybox", builtin="gradient", rgb1="0.75 0.85 0.95",
-                  rgb2="0.98 0.98 1.0", width="64", height="64")
-    ET.SubElement(asset, "texture", name="grid", type="2d", builtin="checker", rgb1="0.92 0.92 0.92",
-                  rgb2="0.82 0.82 0.85", width="256", height="256")
-    # 5 cm squares, so distances can be read off a picture
-    ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="20 20", texuniform="true",
-                  reflectance="0")
-    world = ET.SubElement(root, "worldbody")
-    # a directional light without shadows: shadow maps over a 4 m ground speckle on the CPU renderer
-    ET.SubElement(world, "light", pos="0.5 -0.5 1.5", dir="-0.3 0.3 -1", directional="true", diffuse="0.5 0.5 0.5",
-                  castshadow="false")
-    # the ground sits one flex radius below z = 0, so a flat sheet at z = 0 rests on it without overlap
-    ET.SubElement(world, "geom", name=names.GROUND, type="plane", size="2 2 0.05", material="grid",
-                  pos=f"0 0 {-settings.flex_radius:g}",
-                  contype=str(bits["ground"][0]), conaffinity=str(bits["ground"][1]), condim=condim,
-                  solref=f"{settings.contact_timeconst:g} {settings.contact_dampratio:g}")
-
-    def add_point_body(parent: ET.Element, body: str, pos, axes, joint_prefix, limits=()) -> None:
-        el = ET.SubElement(parent, "body", name=body, pos=_fmt(pos))
-        stops = {a: (lo, hi) for a, lo, hi in limits}
-        for axis in axes:
-            attrs = dict(name=f"{joint_prefix}_{axis}", type="slide", axis=_AXIS_VECTORS[axis])
-            if axis in stops:
-                attrs["range"] = _fmt(stops[axis])
-            ET.SubElement(el, "joint", **attrs)
-        mass = max(body_mass.get(body, 0.0), settings.min_key_point_mass)
-        inertia = mass * settings.flex_radius ** 2
-        ET.SubElement(el, "inertial", pos="0 0 0", mass=f"{mass:.9g}", diaginertia=_fmt([inertia] * 3))
-
-    for motor in pattern.motors:
-        mbody = ET.SubElement(world, "body", name=names.motor(motor.name), pos=_fmt(motor.pivot))
-        ET.SubElement(mbody, "joint", name=names.motor(motor.name), type="hinge", axis=_fmt(motor.axis),
-                      range=_fmt(motor.ctrl_range), armature=f"{motor.armature:g}", damping="0")
-        ET.SubElement(mbody, "geom", name=names.motor_horn(motor.name), type="cylinder", size="0.006 0.01",
-                      zaxis=_fmt(motor.axis), mass=f"{motor.horn_mass:g}", rgba="0.15 0.15 0.18 1",
-                      contype="0", conaffinity="0")
-        for k in motor.carries:
-            kp = pattern.key_point(k)
-            add_point_body(mbody, body_of[k], np.subtract(kp.position, motor.pivot), (), "")
-
+    # the point bodies on the world, each with its slide joints (name, axis, range or None) and start
     placed = set(body_of[k] for k in carried_by)
+    world_bodies, world_positions = [], []
     for kp in pattern.key_points:
         body = body_of[kp.name]
         if body in placed:
             continue
         placed.add(body)
         first = pattern.key_point(first_of[kp.name])
-        add_point_body(world, body, first.position, first.axes, body, first.limits)
+        stops = {a: (lo, hi) for a, lo, hi in first.limits}
+        world_bodies.append((body, tuple((f"{body}_{a}", _AXIS_VECTORS[a], _fmt(stops[a]) if a in stops else None)
+                                         for a in first.axes)))
+        world_positions.append(first.position)
     for v in range(mesh.key_point_count, len(mesh.vertex_names)):
-        body = vertex_bodies[v]
-        add_point_body(world, body, mesh.position[v], AXES, body)
+        world_bodies.append((vertex_bodies[v], tuple((f"{vertex_bodies[v]}_{a}", _AXIS_VECTORS[a], None) for a in AXES)))
+        world_positions.append(mesh.position[v])
+    mat = pattern.material
+    structure = MjcfStructure(
+        model_name=names.model(pattern.name),
+        header=(f"<!-- Generated by origami_ros from pattern '{names.comment_text(pattern.name)}'. Names: see "
+                "origami_ros/model/names.py. -->\n"),
+        option=(("timestep", f"{settings.timestep:g}"), ("integrator", settings.integrator),
+                ("solver", settings.solver), ("tolerance", f"{settings.tolerance:g}"), ("cone", settings.cone),
+                ("gravity", _fmt(gravity))),
+        disabled=tuple(disabled.items()),
+        ground=(("pos", f"0 0 {-settings.flex_radius:g}"), ("contype", str(bits["ground"][0])),
+                ("conaffinity", str(bits["ground"][1])), ("condim", condim), ("solref", solref)),
+        motors=tuple((names.motor(m.name), _fmt(m.pivot), _fmt(m.axis), _fmt(m.ctrl_range), f"{m.armature:g}",
+                      names.motor_horn(m.name), f"{m.horn_mass:g}", tuple(body_of[k] for k in m.carries))
+                     for m in pattern.motors),
+        world_bodies=tuple(world_bodies),
+        objects=tuple((names.object_body(o.name), names.object_joint(o.name) if o.free else None,
+                       (("name", names.object_body(o.name)), ("type", o.shape), ("size", _fmt(o.size)),
+                        ("mass", f"{o.mass:g}"), ("friction", f"{o.friction:g} 0.005 0.0001"), ("condim", condim),
+                        ("contype", str(bits["object"][0])), ("conaffinity", str(bits["object"][1])),
+                        ("rgba", "0.2 0.45 0.9 1"), ("solref", solref)))
+                      for o in pattern.objects),
+        flexes=tuple(
+            ((("name", names.panel_flex(pm.name)), ("dim", "2"),
+              ("body", " ".join(vertex_bodies[v] for v in pm.vertices)),
+              ("element", " ".join(map(str, _local_elements(pm)))), ("radius", f"{settings.flex_radius:g}"),
+              ("rgba", _PANEL_RGBA)),
+             (("condim", condim), ("contype", str(bits["sheet"][0])), ("conaffinity", str(bits["sheet"][1])),
+              ("selfcollide", "auto" if "sheet-sheet" in pairs else "none"),
+              ("margin", f"{settings.flex_margin:g}"), ("solref", solref)),
+             (("young", f"{mat.young:g}"), ("poisson", f"{mat.poisson:g}"), ("thickness", f"{mat.thickness:g}"),
+              ("elastic2d", "both" if bending and len(pm.triangles) > 1 else "stretch")))
+            for pm in mesh.panels),
+        actuators=_actuator_elements(pattern, settings, first_of))
 
+    # what moves with the key points, in the order the document holds it (MjcfStructure.slots)
+    values = [str(iterations)]
+
+    def point_body(body: str, pos) -> None:
+        mass = max(body_mass.get(body, 0.0), settings.min_key_point_mass)
+        values.extend((_fmt(pos), f"{mass:.9g}", _fmt([mass * settings.flex_radius ** 2] * 3)))
+
+    for motor in pattern.motors:
+        for k in motor.carries:
+            point_body(body_of[k], np.subtract(pattern.key_point(k).position, motor.pivot))
+    for (body, _), pos in zip(world_bodies, world_positions):
+        point_body(body, pos)
     for obj in pattern.objects:
-        ob = ET.SubElement(world, "body", name=names.object_body(obj.name), pos=_fmt(obj.position),
-                           quat=_fmt(obj.quaternion))
-        if obj.free:
-            ET.SubElement(ob, "freejoint", name=names.object_joint(obj.name))
-        ET.SubElement(ob, "geom", name=names.object_body(obj.name), type=obj.shape, size=_fmt(obj.size),
-                      mass=f"{obj.mass:g}", friction=f"{obj.friction:g} 0.005 0.0001", condim=condim,
-                      contype=str(bits["object"][0]), conaffinity=str(bits["object"][1]), rgba="0.2 0.45 0.9 1",
-                      solref=f"{settings.contact_timeconst:g} {settings.contact_dampratio:g}")
-
-    deformable = ET.SubElement(root, "deformable")
-    for pm in mesh.panels:
-        local = {v: k for k, v in enumerate(pm.vertices)}
-        element = [local[int(v)] for v in pm.triangles.reshape(-1)]
-        flex = ET.SubElement(deformable, "flex", name=names.panel_flex(pm.name), dim="2",
-                             body=" ".join(vertex_bodies[v] for v in pm.vertices),
-                             element=" ".join(map(str, element)), radius=f"{settings.flex_radius:g}",
-                             rgba=_PANEL_RGBA)
-        ET.SubElement(flex, "contact", condim=condim, contype=str(bits["sheet"][0]),
-                      conaffinity=str(bits["sheet"][1]),
-                      selfcollide="auto" if "sheet-sheet" in pairs else "none", margin=f"{settings.flex_margin:g}",
-                      solref=f"{settings.contact_timeconst:g} {settings.contact_dampratio:g}")
-        mat = pattern.material
-        mode = "both" if bending and len(pm.triangles) > 1 else "stretch"
-        ET.SubElement(flex, "elasticity", young=f"{mat.young:g}", poisson=f"{mat.poisson:g}",
-                      thickness=f"{mat.thickness:g}", elastic2d=mode,
-                      damping=f"{face_damping_time(pattern, mesh.flat[list(pm.vertices)]):.6g}")
-
-    if pattern.actuators or pattern.motors:
-        actuators = ET.SubElement(root, "actuator")
-        for act in pattern.actuators:
-            attrs = dict(name=names.actuator(act.name), joint=names.key_point_joint(first_of[act.key_point], act.axis),
-                         kp=f"{act.kp:g}", kv=f"{act.kv:g}", ctrlrange=_fmt(act.ctrl_range))
-            if act.force_limit > 0:
-                attrs["forcerange"] = _fmt([-act.force_limit, act.force_limit])
-            ET.SubElement(actuators, "position", **attrs)
-        for motor in pattern.motors:
-            if motor.model == IDEAL_MODEL:
-                attrs = dict(name=names.motor(motor.name), joint=names.motor(motor.name), kp=f"{motor.kp:g}",
-                             kv=f"{motor.kv:g}", ctrlrange=_fmt(motor.ctrl_range))
-                if motor.force_limit > 0:
-                    attrs["forcerange"] = _fmt([-motor.force_limit, motor.force_limit])
-                ET.SubElement(actuators, "position", **attrs)
-                continue
-            # a Dynamixel: ctrl is the PWM duty in [-1, 1] (Simulation computes it each step from the
-            # firmware's profile and P controller); force = stall_torque * duty - (stall_torque /
-            # no_load_speed) * qdot, the DC motor's torque-speed line (motors.dynamixel). The discrete
-            # integrator takes the velocity bias implicitly, as it must: inertia / slope is ~40 us.
-            if settings.integrator in ("Euler", "RK4"):
-                raise PatternError(Problem(f"motor '{motor.name}'", f"a Dynamixel motor needs an integrator that "
-                                           f"takes its back-EMF implicitly (discrete, implicit, implicitfast), "
-                                           f"not {settings.integrator}: its ~40 us time constant diverges"))
-            dxl = model_named(motor.model)
-            ET.SubElement(actuators, "general", name=names.motor(motor.name), joint=names.motor(motor.name),
-                          ctrlrange="-1 1", gainprm=f"{dxl.stall_torque:.9g}", biastype="affine",
-                          biasprm=f"0 0 {-dxl.back_emf_damping:.9g}")
-
-    ET.indent(root, space="  ")
-    header = (f"<!-- Generated by origami_ros from pattern '{names.comment_text(pattern.name)}'. Names: see "
-              "origami_ros/model/names.py. -->\n")
-    xml = header + ET.tostring(root, encoding="unicode") + "\n"
-    return BuiltModel(xml, pattern, settings, mesh, tuple(vertex_bodies), masses, effects)
+        values.extend((_fmt(obj.position), _fmt(obj.quaternion)))
+    values.extend(f"{face_damping_time(pattern, mesh.flat[list(pm.vertices)]):.6g}" for pm in mesh.panels)
+    return BuiltModel(mjcf_text(structure, values), pattern, settings, mesh, tuple(vertex_bodies), masses, effects)

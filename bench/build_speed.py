@@ -29,7 +29,7 @@ REPO = Path(__file__).resolve().parent.parent
 PARTS = ("pattern", "mesh_pattern", "rest of build_model", "compile", "crease set-up")
 
 
-def _digest(*arrays) -> str:
+def digest(*arrays) -> str:
     """A hash of arrays' dtypes, shapes and bytes (bit-exact equality, NaN included)."""
     import numpy as np
 
@@ -75,9 +75,10 @@ def build_all(designs: list[tuple[float, float]]) -> dict:
             parts[key] += seconds
         xml_hashes.append(hashlib.sha256(built.xml.encode()).hexdigest())
         c = sim.creases
-        setup_hashes.append(_digest(
-            c.body_ids, c._slide_dofs, c._general, c._general_root, c._general_chain, c._seedable, c._interior,
-            c.start_angles, c.rest, c.weights, c.dampers, *(getattr(c.table, f) for f in c.table.__dataclass_fields__),
+        setup_hashes.append(digest(
+            c.body_ids, c._slide_dofs, c._general, c._general_root, c._general_chain, c._dof_parent, c._seedable,
+            c._interior, c.start_angles, c.rest, c.weights, c.dampers,
+            *(getattr(c.table, f) for f in c.table.__dataclass_fields__),
             forces._slide_dofs, forces.start_angles, built.vertex_masses, built.mesh.flat, built.mesh.position,
             *(p.triangles for p in built.mesh.panels), sim._qpos_adr, sim._dof_adr, sim._home, sim.data.qpos))
     import origami_ros

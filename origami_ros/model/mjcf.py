@@ -552,7 +552,8 @@ def build_model(pattern: CreasePattern, settings: SimSettings | None = None,
                                          for a in first.axes)))
         world_positions.append(first.position)
     for v in range(mesh.key_point_count, len(mesh.vertex_names)):
-        world_bodies.append((vertex_bodies[v], tuple((f"{vertex_bodies[v]}_{a}", _AXIS_VECTORS[a], None) for a in AXES)))
+        body = vertex_bodies[v]
+        world_bodies.append((body, tuple((f"{body}_{a}", _AXIS_VECTORS[a], None) for a in AXES)))
         world_positions.append(mesh.position[v])
     mat = pattern.material
     structure = MjcfStructure(

@@ -16,6 +16,9 @@ angular frequency sqrt(k L / I) must stay well below 1 / timestep (true for the 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from types import MappingProxyType
+from typing import Mapping
 
 import mujoco
 import numpy as np
@@ -52,15 +55,28 @@ class CreaseTable:
         return bool(len(self.line)) and bool(np.any(self.stiffness > 0) or np.any(self.damping > 0))
 
 
-def _triangles_by_edge(mesh) -> dict[frozenset, list[tuple[int, tuple[int, int, int]]]]:
-    """Mesh edge {u, v} -> [(panel index, (u, v, w) the triangle running that edge counter-clockwise)]."""
+def _triangles_by_edge(mesh) -> Mapping[frozenset, tuple[tuple[int, tuple[int, int, int]], ...]]:
+    """Mesh edge {u, v} -> ((panel index, (u, v, w) the triangle running that edge counter-clockwise), ...),
+    read-only: shared by every mesh of the same triangles (``_edges_of``)."""
+    return _edges_of(tuple((pm.triangles.dtype.str, pm.triangles.shape, pm.triangles.tobytes())
+                           for pm in mesh.panels))
+
+
+# Edge maps kept (least recently used dropped): one per mesh topology, a few kB each
+EDGE_MAP_CACHE_SIZE = 64
+
+
+@lru_cache(maxsize=EDGE_MAP_CACHE_SIZE)
+def _edges_of(panel_triangles: tuple[tuple[str, tuple[int, ...], bytes], ...]
+              ) -> Mapping[frozenset, tuple[tuple[int, tuple[int, int, int]], ...]]:
+    """``_triangles_by_edge`` of the panels' triangles, each given as (dtype, shape, bytes): a pure
+    function of them, cached (safe across threads)."""
     by_edge: dict[frozenset, list[tuple[int, tuple[int, int, int]]]] = {}
-    for p, pm in enumerate(mesh.panels):
-        for tri in pm.triangles:
-            a, b, c = (int(v) for v in tri)
+    for p, (dtype, shape, data) in enumerate(panel_triangles):
+        for a, b, c in np.frombuffer(data, dtype=dtype).reshape(shape).tolist():
             for u, v, w in ((a, b, c), (b, c, a), (c, a, b)):
                 by_edge.setdefault(frozenset((u, v)), []).append((p, (u, v, w)))
-    return by_edge
+    return MappingProxyType({edge: tuple(hits) for edge, hits in by_edge.items()})
 
 
 def panel_interior_hinges(built: BuiltModel) -> np.ndarray:
@@ -83,7 +99,7 @@ def crease_table(built: BuiltModel) -> CreaseTable:
     for li, line in enumerate(pattern.lines):
         if line.kind != "crease":
             continue
-        hits = by_edge.get(frozenset((index[line.start], index[line.end])), [])
+        hits = by_edge.get(frozenset((index[line.start], index[line.end])), ())
         panels = {p for p, _ in hits}
         if len(hits) != 2 or len(panels) != 2:
             continue  # a crease with a panel on one side only hinges nothing
@@ -166,6 +182,102 @@ def _world_axes_of(joint_axes: np.ndarray) -> list[list[int]]:
     return [[a for a in range(3) if row[a]] for row in close.tolist()]
 
 
+# What ``vertex_index`` reads of a compiled model, besides the vertex bodies' ids
+_TREE_ARRAYS = ("body_parentid", "body_jntadr", "body_jntnum", "body_weldid", "body_rootid", "body_dofnum",
+                "body_dofadr", "jnt_type", "jnt_axis", "jnt_dofadr", "jnt_limited", "dof_jntid", "dof_parentid",
+                "actuator_trnid", "actuator_trntype")
+# Vertex indexes kept (least recently used dropped): one per model tree, a few kB each
+VERTEX_INDEX_CACHE_SIZE = 64
+
+
+@dataclass(frozen=True)
+class ModelTree:
+    """Exactly what ``vertex_index`` reads of a compiled model: the vertex bodies' ids and the model's
+    tree, joint and actuator-transmission arrays, each as (dtype, shape, bytes). Two trees compare
+    equal only when every one of those bits does, so a cache keyed on it is never stale."""
+
+    body_ids: bytes
+    arrays: tuple[tuple[str, tuple[int, ...], bytes], ...]
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, vertex_bodies: tuple[str, ...]) -> "ModelTree":
+        ids = np.array([model.body(b).id for b in vertex_bodies], dtype=int)
+        arrays = tuple((a.dtype.str, a.shape, a.tobytes()) for a in (getattr(model, n) for n in _TREE_ARRAYS))
+        return cls(ids.tobytes(), arrays)
+
+    def array(self, name: str) -> np.ndarray:
+        """The model's array ``name`` (one of _TREE_ARRAYS), read-only."""
+        dtype, shape, data = self.arrays[_TREE_ARRAYS.index(name)]
+        return np.frombuffer(data, dtype=dtype).reshape(shape)
+
+
+@dataclass(frozen=True)
+class VertexIndex:
+    """How each sheet vertex (V of them) takes a force, from the model's tree (read-only arrays).
+
+    body_ids: (V,) body of each vertex. slide_dofs: (V, 3) the dof of its slide along world x, y, z
+    (-1 where it has none, or where its body is not a world child on world-axis slides only).
+    seedable: (V,) whether its z slide is neither actuated nor limited (``branch_seed`` may move it).
+    general: (G,) the vertices off world-axis slides whose body moves (their forces go through
+    ``mj_applyFT``); general_root: (G,) each one's tree root body; general_chain: (G,) the last dof
+    of each one's first ancestor with dofs (itself included), -1 if fixed. dof_parent: (nv,).
+    """
+
+    body_ids: np.ndarray
+    slide_dofs: np.ndarray
+    seedable: np.ndarray
+    general: np.ndarray
+    general_root: np.ndarray
+    general_chain: np.ndarray
+    dof_parent: np.ndarray
+
+
+@lru_cache(maxsize=VERTEX_INDEX_CACHE_SIZE)
+def vertex_index(tree: ModelTree) -> VertexIndex:
+    """The vertices' ``VertexIndex`` in ``tree``: a pure function of it, cached (lru_cache is safe
+    across threads; each caller copies what it keeps)."""
+    body_ids = np.frombuffer(tree.body_ids, dtype=int)
+    parent, jntadr, jntnum, weldid = (tree.array(n).tolist() for n in ("body_parentid", "body_jntadr",
+                                                                       "body_jntnum", "body_weldid"))
+    jnt_type, jnt_dofadr, jnt_limited = (tree.array(n).tolist() for n in ("jnt_type", "jnt_dofadr", "jnt_limited"))
+    dof_jntid = tree.array("dof_jntid").tolist()
+    slide_dofs = np.full((len(body_ids), 3), -1, dtype=int)
+    general: list[int] = []
+    along = _world_axes_of(tree.array("jnt_axis"))
+    for v, body in enumerate(body_ids.tolist()):
+        direct = parent[body] == 0
+        for jnt in range(jntadr[body], jntadr[body] + jntnum[body]):
+            hit = along[jnt]
+            if jnt_type[jnt] != mujoco.mjtJoint.mjJNT_SLIDE or not hit:
+                direct = False
+                break
+            slide_dofs[v, hit[0]] = jnt_dofadr[jnt]
+        if not direct:
+            slide_dofs[v] = -1
+            if weldid[body] != 0:  # fixed to the world: nothing to push
+                general.append(v)
+    # z slides a seed may move: not actuated (an actuator would pull it back at once) nor limited
+    trnid, trntype = tree.array("actuator_trnid"), tree.array("actuator_trntype").tolist()
+    actuated = {int(trnid[a, 0]) for a in range(len(trntype)) if trntype[a] == mujoco.mjtTrn.mjTRN_JOINT}
+    seedable = np.array([dof >= 0 and dof_jntid[dof] not in actuated and not jnt_limited[dof_jntid[dof]]
+                         for dof in slide_dofs[:, 2].tolist()], dtype=bool)
+    dofnum, dofadr = tree.array("body_dofnum").tolist(), tree.array("body_dofadr").tolist()
+
+    def chain_dof(body: int) -> int:
+        while body and not dofnum[body]:
+            body = parent[body]
+        return dofadr[body] + dofnum[body] - 1 if body else -1
+
+    rootid = tree.array("body_rootid")
+    out = VertexIndex(body_ids.copy(), slide_dofs, seedable, np.array(general, dtype=np.int64),
+                      np.array(rootid[body_ids[general]], dtype=np.int64),
+                      np.array([chain_dof(int(body_ids[v])) for v in general], dtype=np.int64),
+                      np.array(tree.array("dof_parentid"), dtype=np.int64))
+    for array in vars(out).values():
+        array.flags.writeable = False
+    return out
+
+
 class CreaseForces:
     """Computes and applies the crease forces of one Simulation each step."""
 
@@ -173,30 +285,14 @@ class CreaseForces:
                  table: CreaseTable | None = None):
         self.table = table or crease_table(built)
         self.model, self.data = model, data
-        self.body_ids = np.array([model.body(b).id for b in built.vertex_bodies], dtype=int)
+        # how the vertices reach their dofs depends on the model's tree alone: indexed once per tree
+        index = vertex_index(ModelTree.of(model, built.vertex_bodies))
+        # copies: each Simulation owns its arrays, whatever it or the chunks do with them
+        self.body_ids = index.body_ids.copy()
         # bodies that slide along world axes map forces to dofs directly; others go through mj_applyFT
-        self._slide_dofs = np.full((len(self.body_ids), 3), -1, dtype=int)
-        self._general: list[int] = []
-        along = _world_axes_of(model.jnt_axis)
-        for v, body in enumerate(self.body_ids):
-            direct = model.body_parentid[body] == 0
-            for jnt in range(model.body_jntadr[body], model.body_jntadr[body] + model.body_jntnum[body]):
-                hit = along[jnt]
-                if model.jnt_type[jnt] != mujoco.mjtJoint.mjJNT_SLIDE or not hit:
-                    direct = False
-                    break
-                self._slide_dofs[v, hit[0]] = model.jnt_dofadr[jnt]
-            if not direct:
-                self._slide_dofs[v] = -1
-                if model.body_weldid[body] != 0:  # fixed to the world: nothing to push
-                    self._general.append(v)
+        self._slide_dofs = index.slide_dofs.copy()
         self._interior = panel_interior_hinges(built)
-        # z slides a seed may move: not actuated (an actuator would pull it back at once) nor limited
-        actuated = {int(model.actuator_trnid[a, 0]) for a in range(model.nu)
-                    if model.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT}
-        self._seedable = np.array([dof >= 0 and int(model.dof_jntid[dof]) not in actuated
-                                   and not model.jnt_limited[model.dof_jntid[dof]]
-                                   for dof in self._slide_dofs[:, 2]], dtype=bool)
+        self._seedable = index.seedable.copy()
         self._last = None
         self.start_angles = self.angles()
         self.rest = set_rest_angles(self.start_angles, self.table.rest, self.table.elastic_limit)
@@ -206,23 +302,15 @@ class CreaseForces:
         self.stages: FoldStages | None = None
         # the vertices on other joints: each one's tree (its subtree_com) and the last dof of its first
         # movable ancestor, where MuJoCo's Jacobian walk starts
-        self._general = np.array(self._general, dtype=np.int64)
-        self._general_root = np.array(model.body_rootid[self.body_ids[self._general]], dtype=np.int64)
-        self._dof_parent = np.array(model.dof_parentid, dtype=np.int64)
-        self._general_chain = np.array([self._chain_dof(model, int(self.body_ids[v])) for v in self._general],
-                                       dtype=np.int64)
+        self._general = index.general.copy()
+        self._general_root = index.general_root.copy()
+        self._dof_parent = index.dof_parent.copy()
+        self._general_chain = index.general_chain.copy()
         self._forces = np.zeros((len(self.body_ids), 3))
         # no crease has a fold target: the rest angles are ``rest`` whatever the fold fraction
         self._untargeted = bool(np.isnan(self.table.target).all())
         # W the dampers took out at the last ``apply`` (the energy budget integrates it)
         self.last_damping_power: float | None = None
-
-    @staticmethod
-    def _chain_dof(model: mujoco.MjModel, body: int) -> int:
-        """The last dof of ``body``'s first ancestor with dofs (itself included), -1 if fixed."""
-        while body and not model.body_dofnum[body]:
-            body = int(model.body_parentid[body])
-        return int(model.body_dofadr[body] + model.body_dofnum[body] - 1) if body else -1
 
     def positions(self) -> np.ndarray:
         """(V, 3) vertex positions, m."""

@@ -1,8 +1,16 @@
-"""Where a catapult evaluation's time goes: the pattern, the model builder (panels, mesh, masses,
-MJCF text), MuJoCo's compile, the Simulation's set-up, the settling and the episode, over random
-designs (CPU time of this process, so other work on the machine does not count). Then what a kept
-``mujoco.MjSpec`` would save of the compile: the default catapult compiled from its MJCF text, parsed
-alone, and compiled and recompiled from a spec kept between designs (fastest of 30 each).
+"""Where a catapult evaluation's time goes, with the build's reuse between designs and without it:
+the pattern, the model builder (panels, mesh, masses, MJCF text), MuJoCo's compile, the
+Simulation's set-up, the settling and the episode, over random designs (CPU time of this process,
+so other work on the machine does not count).
+
+Each design is evaluated both ways, back to back, the order alternating from design to design, so
+a slow spell of the machine hits both. With reuse: the MJCF text from its structure's cached
+template, the compile from a kept ``MjSpec``, the crease set-up's model index and edge map from
+their caches (the default). Without: every design built as if it were the first one,
+``without_reuse``. Both ways must give the same text, the same compiled model (``mj_saveModel``'s
+bytes) and the same episode; any difference is printed and the exit status is 1. Then the default
+catapult's compile four ways, fastest of 30: from its MJCF text, the parse alone, and a kept spec's
+compile and recompile.
 
     MUJOCO_GL=egl .venv/bin/python bench/build_share.py [--designs 40]
 """
@@ -10,25 +18,77 @@ alone, and compiled and recompiled from a spec kept between designs (fastest of 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
-
+from typing import Iterator
+from unittest import mock
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from origami_ros.designs import catapult  # noqa: E402
-from timing import random_designs  # noqa: E402  (bench/timing.py beside this script)
+from origami_ros.model import mjcf  # noqa: E402
 from origami_ros.model.mjcf import build_model  # noqa: E402
-from origami_ros.sim import Simulation, run_episode  # noqa: E402
+from origami_ros.sim import Simulation, creases, run_episode  # noqa: E402
+from origami_ros.sim import simulation  # noqa: E402
+from timing import random_designs  # noqa: E402  (bench/timing.py beside this script)
+
+PARTS = ("pattern", "builder", "compile", "set-up", "settling", "episode")
+BUILD = PARTS[:4]
+WAYS = ("with reuse", "without")
+
+
+@contextlib.contextmanager
+def without_reuse() -> Iterator[None]:
+    """Build as if every design were the first: the MJCF text written through ElementTree with every
+    value in place, the compile from that text, the crease set-up's index and edge map computed anew."""
+    with contextlib.ExitStack() as stack:
+        for target, name, fresh in ((mjcf, "mjcf_text", mjcf.write_mjcf),
+                                    (simulation, "compile_built", lambda built: mujoco.MjModel.from_xml_string(built.xml)),
+                                    (creases, "vertex_index", creases.vertex_index.__wrapped__),
+                                    (creases, "_edges_of", creases._edges_of.__wrapped__)):
+            stack.enter_context(mock.patch.object(target, name, fresh))
+        yield
+
+
+def model_bytes(model: mujoco.MjModel) -> bytes:
+    """The whole compiled model as MuJoCo saves it (bit-exact equality of every field)."""
+    buffer = np.zeros(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    return buffer.tobytes()
+
+
+def evaluate(theta: float, length: float) -> tuple[list[float], tuple]:
+    """CPU s of each of PARTS for one design, and what it built and threw (text, model, episode)."""
+    clock = time.process_time
+    t0 = clock()
+    pattern = catapult(theta, length)
+    t1 = clock()
+    built = build_model(pattern)
+    t2 = clock()
+    compiled = simulation.compile_built(built)  # the compile alone, timed apart from the set-up
+    t3 = clock()
+    sim = Simulation(built, settle=False)
+    t4 = clock()
+    sim.settle()
+    t5 = clock()
+    report = run_episode(sim, until_decided=True)
+    t6 = clock()
+    seconds = [t1 - t0, t2 - t1, t3 - t2, (t4 - t3) - (t3 - t2), t5 - t4, t6 - t5]
+    # the report less its wall-clock figures
+    timeless = replace(report, wall_time_s=0.0, steps_per_second=0.0, real_time_factor=0.0)
+    return seconds, (built.xml, model_bytes(compiled), repr(timeless))
 
 
 def mjspec_costs(repeats: int = 30) -> dict[str, float]:
-    """CPU s, fastest of ``repeats``, of compiling the default catapult four ways: from its MJCF text
-    (what Simulation does), the parse alone, and a kept MjSpec's compile and recompile."""
+    """CPU s, fastest of ``repeats``, of compiling the default catapult four ways: from its MJCF text,
+    the parse alone, and a kept MjSpec's compile and recompile."""
     xml = build_model(catapult()).xml
     spec = mujoco.MjSpec.from_string(xml)
     model = spec.compile()
@@ -54,35 +114,42 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     designs = random_designs(args.designs, args.seed)
-    parts = dict.fromkeys(("pattern", "builder", "compile", "set-up", "settling", "episode"), 0.0)
-    clock = time.process_time
+    parts = {way: dict.fromkeys(PARTS, 0.0) for way in WAYS}
     run_episode(Simulation.from_pattern(catapult(*designs[0])), until_decided=True)  # kernels loaded
-    for theta, length in designs:
-        t0 = clock()
-        pattern = catapult(theta, length)
-        t1 = clock()
-        built = build_model(pattern)
-        t2 = clock()
-        mujoco.MjModel.from_xml_string(built.xml)  # the compile alone, timed apart from the set-up
-        t3 = clock()
-        sim = Simulation(built, settle=False)
-        t4 = clock()
-        sim.settle()
-        t5 = clock()
-        run_episode(sim, until_decided=True)
-        t6 = clock()
-        for key, seconds in zip(parts, (t1 - t0, t2 - t1, t3 - t2, (t4 - t3) - (t3 - t2), t5 - t4, t6 - t5)):
-            parts[key] += seconds
-    total = sum(parts.values())
-    print(f"{args.designs} random catapult designs, {1e3 * total / args.designs:.1f} ms CPU each\n")
-    for key, seconds in parts.items():
-        print(f"{key:<9} {1e3 * seconds / args.designs:8.2f} ms {100 * seconds / total:6.1f} %")
-    build = parts["pattern"] + parts["builder"] + parts["compile"] + parts["set-up"]
-    print(f"\nbuild and compile: {100 * build / total:.1f} % of an evaluation (compile {100 * parts['compile'] / total:.1f} %)")
+    differ = []
+    for k, (theta, length) in enumerate(designs):
+        results = {}
+        for way in (WAYS if k % 2 == 0 else WAYS[::-1]):
+            with contextlib.ExitStack() as stack:
+                if way == "without":
+                    stack.enter_context(without_reuse())
+                seconds, results[way] = evaluate(theta, length)
+            for key, s in zip(PARTS, seconds):
+                parts[way][key] += s
+        if results[WAYS[0]] != results[WAYS[1]]:
+            differ.append((theta, length))
+    n = args.designs
+    totals = {way: sum(parts[way].values()) for way in WAYS}
+    print(f"{n} random catapult designs, CPU ms per design, each evaluated both ways back to back\n")
+    print(f"{'part':<10}{WAYS[0]:>12}{WAYS[1]:>10}{'saved':>8}")
+    for key in PARTS:
+        a, b = (1e3 * parts[way][key] / n for way in WAYS)
+        print(f"{key:<10}{a:12.2f}{b:10.2f}{b - a:8.2f}")
+    builds = {way: sum(parts[way][key] for key in BUILD) for way in WAYS}
+    a, b = (1e3 * builds[way] / n for way in WAYS)
+    print(f"{'build':<10}{a:12.2f}{b:10.2f}{b - a:8.2f}")
+    a, b = (1e3 * totals[way] / n for way in WAYS)
+    print(f"{'all':<10}{a:12.2f}{b:10.2f}{b - a:8.2f}")
+    a, b = (100 * builds[way] / totals[way] for way in WAYS)
+    print(f"\nbuild and compile, share of an evaluation: {a:.1f} % with reuse, {b:.1f} % without")
+    for theta, length in differ:
+        print(f"differs: theta {theta!r} deg, l {length!r} m")
+    print(f"MJCF text, compiled model and episode of all {n} designs: "
+          f"{'identical' if not differ else f'{len(differ)} DIFFERENCES'}")
     print("\nthe default catapult's compile, fastest of 30:")
     for name, seconds in mjspec_costs().items():
         print(f"  {name:<38} {1e3 * seconds:6.2f} ms")
-    return 0
+    return 1 if differ else 0
 
 
 if __name__ == "__main__":

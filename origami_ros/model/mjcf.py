@@ -59,6 +59,9 @@ class BuiltModel:
     vertex_bodies: (V,) body name of each sheet vertex (merged key points share one).
     vertex_masses: (V,) kg lumped on each vertex before merging.
     effects: the effects built: the pattern's, or every one (``all_effects``).
+    structure, values: the text as ``mjcf_text(structure, values)`` wrote it, so that a model of the
+    same structure can be compiled from a kept ``MjSpec`` (``model.compile``); None and () for a
+    text written otherwise.
     """
 
     xml: str
@@ -68,6 +71,8 @@ class BuiltModel:
     vertex_bodies: tuple[str, ...]
     vertex_masses: np.ndarray
     effects: Effects
+    structure: MjcfStructure | None = None
+    values: tuple[str, ...] = ()
 
 
 def _fmt(values) -> str:
@@ -295,6 +300,18 @@ class MjcfStructure:
         """How many values the text takes."""
         bodies = sum(len(m[7]) for m in self.motors) + len(self.world_bodies)
         return 1 + 3 * bodies + 2 * len(self.objects) + len(self.flexes)
+
+    def slot_fields(self) -> list[tuple[str, str | None, str]]:
+        """Per slot, in document order, the ``mujoco.MjSpec`` field its attribute sets: (element kind
+        'option', 'body' or 'flex', element name (None for the option), field)."""
+        fields: list[tuple[str, str | None, str]] = [("option", None, "iterations")]
+        bodies = [b for m in self.motors for b in m[7]] + [b for b, _ in self.world_bodies]
+        for body in bodies:
+            fields += [("body", body, "pos"), ("body", body, "mass"), ("body", body, "inertia")]
+        for body, _, _ in self.objects:
+            fields += [("body", body, "pos"), ("body", body, "quat")]
+        fields += [("flex", dict(flex)["name"], "damping") for flex, _, _ in self.flexes]
+        return fields
 
 
 # Stands for a value in a cached template: a character no attribute or name of the text can hold
@@ -604,4 +621,5 @@ def build_model(pattern: CreasePattern, settings: SimSettings | None = None,
     for obj in pattern.objects:
         values.extend((_fmt(obj.position), _fmt(obj.quaternion)))
     values.extend(f"{face_damping_time(pattern, mesh.flat[list(pm.vertices)]):.6g}" for pm in mesh.panels)
-    return BuiltModel(mjcf_text(structure, values), pattern, settings, mesh, tuple(vertex_bodies), masses, effects)
+    return BuiltModel(mjcf_text(structure, values), pattern, settings, mesh, tuple(vertex_bodies), masses, effects,
+                      structure, tuple(values))

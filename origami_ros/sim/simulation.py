@@ -9,6 +9,7 @@ import numpy as np
 
 from ..mesh.triangulate import Refinement
 from ..model import names
+from ..model.compile import compile_built
 from ..model.mjcf import BuiltModel, build_model
 from ..model.presets import resolve
 from ..model.settings import SimSettings
@@ -95,7 +96,7 @@ class Simulation:
         self.built = built
         self.pattern = built.pattern
         try:
-            self.model = mujoco.MjModel.from_xml_string(built.xml)
+            self.model = compile_built(built)
         except ValueError as error:
             raise PatternError(Problem(f"pattern '{built.pattern.name}'", f"MuJoCo refused the model: {error}"))
         self.model.opt.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY

@@ -12,7 +12,10 @@ bytes) and the same episode; any difference is printed and the exit status is 1.
 catapult's compile four ways, fastest of 30: from its MJCF text, the parse alone, and a kept spec's
 compile and recompile.
 
-    MUJOCO_GL=egl .venv/bin/python bench/build_share.py [--designs 40]
+``--profile`` adds where the build's time goes inside: cProfile's cumulative time per design of the
+build's steps (``PROFILED``; cProfile's own cost inflates them), both ways, over the same designs.
+
+    MUJOCO_GL=egl .venv/bin/python bench/build_share.py [--designs 40] [--profile]
 """
 
 from __future__ import annotations
@@ -42,6 +45,26 @@ from timing import random_designs  # noqa: E402  (bench/timing.py beside this sc
 PARTS = ("pattern", "builder", "compile", "set-up", "settling", "episode")
 BUILD = PARTS[:4]
 WAYS = ("with reuse", "without")
+# the build's steps --profile reports: (label, file name ending, function name)
+PROFILED = (("catapult(): the pattern", "designs/catapult.py", "catapult"),
+            ("detect_panels: the panels, checked", "pattern/panels.py", "detect_panels"),
+            ("triangulation", "mesh/triangulate.py", "_triangulate_panel"),
+            ("lumped masses", "model/mjcf.py", "lumped_masses"),
+            ("membrane and bending row sums", "model/mjcf.py", "membrane_row_sums"),
+            ("", "model/mjcf.py", "bending_row_sums"),
+            ("face damping times", "model/mjcf.py", "face_damping_time"),
+            ("MJCF text (template, or tree without)", "model/mjcf.py", "mjcf_text"),
+            ("", "model/mjcf.py", "write_mjcf"),
+            ("MuJoCo compile (text or kept spec)", "model/compile.py", "compile_built"),
+            ("", "bench/build_share.py", "compile_text"),
+            ("crease table", "sim/creases.py", "crease_table"),
+            ("crease forces' set-up", "sim/creases.py", "__init__"),
+            ("Simulation.reset", "sim/simulation.py", "reset"))
+
+
+def compile_text(built) -> mujoco.MjModel:
+    """The compile without a kept spec: MuJoCo parses the text and compiles it."""
+    return mujoco.MjModel.from_xml_string(built.xml)
 
 
 @contextlib.contextmanager
@@ -50,7 +73,7 @@ def without_reuse() -> Iterator[None]:
     value in place, the compile from that text, the crease set-up's index and edge map computed anew."""
     with contextlib.ExitStack() as stack:
         for target, name, fresh in ((mjcf, "mjcf_text", mjcf.write_mjcf),
-                                    (simulation, "compile_built", lambda built: mujoco.MjModel.from_xml_string(built.xml)),
+                                    (simulation, "compile_built", compile_text),
                                     (creases, "vertex_index", creases.vertex_index.__wrapped__),
                                     (creases, "_edges_of", creases._edges_of.__wrapped__)):
             stack.enter_context(mock.patch.object(target, name, fresh))
@@ -86,6 +109,39 @@ def evaluate(theta: float, length: float) -> tuple[list[float], tuple]:
     return seconds, (built.xml, model_bytes(compiled), repr(timeless))
 
 
+def profile_build(designs: list[tuple[float, float]]) -> dict[str, dict[str, float]]:
+    """cProfile's cumulative CPU s per PROFILED label over building ``designs`` (pattern, model,
+    Simulation set-up), each way."""
+    import cProfile
+    import pstats
+
+    out = {}
+    for way in WAYS:
+        profiler = cProfile.Profile()
+        with contextlib.ExitStack() as stack:
+            if way == "without":
+                stack.enter_context(without_reuse())
+            build_model(catapult(*designs[-1]))  # first-call costs (templates, specs) out of the way
+            profiler.enable()
+            for theta, length in designs:
+                Simulation(build_model(catapult(theta, length)), settle=False)
+            profiler.disable()
+        stats = pstats.Stats(profiler).stats
+        label = ""
+        sums: dict[str, float] = {}
+        for name, ending, function in PROFILED:
+            label = name or label
+            sums.setdefault(label, 0.0)
+            sums[label] += sum(cumulative for (file, _, func), (_, _, _, cumulative, _) in stats.items()
+                               if file.endswith(ending) and func == function)
+        sums["pattern, build_model and Simulation(...)"] = sum(cumulative for (file, _, func), (_, _, _, cumulative, _) in stats.items()
+                                if (file.endswith("sim/simulation.py") and func == "__init__")
+                                or (file.endswith("model/mjcf.py") and func == "build_model")
+                                or (file.endswith("designs/catapult.py") and func == "catapult"))
+        out[way] = sums
+    return out
+
+
 def mjspec_costs(repeats: int = 30) -> dict[str, float]:
     """CPU s, fastest of ``repeats``, of compiling the default catapult four ways: from its MJCF text,
     the parse alone, and a kept MjSpec's compile and recompile."""
@@ -112,6 +168,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", action="store_true", help="also profile the build's steps")
     args = parser.parse_args()
     designs = random_designs(args.designs, args.seed)
     parts = {way: dict.fromkeys(PARTS, 0.0) for way in WAYS}
@@ -146,6 +203,13 @@ def main() -> int:
         print(f"differs: theta {theta!r} deg, l {length!r} m")
     print(f"MJCF text, compiled model and episode of all {n} designs: "
           f"{'identical' if not differ else f'{len(differ)} DIFFERENCES'}")
+    if args.profile:
+        profiled = profile_build(designs)
+        print(f"\ninside the build, cProfile's cumulative ms per design ({n} designs):")
+        print(f"{'step':<38}{WAYS[0]:>12}{WAYS[1]:>10}")
+        for label in profiled[WAYS[0]]:
+            a, b = (1e3 * profiled[way][label] / n for way in WAYS)
+            print(f"{label:<38}{a:12.2f}{b:10.2f}")
     print("\nthe default catapult's compile, fastest of 30:")
     for name, seconds in mjspec_costs().items():
         print(f"  {name:<38} {1e3 * seconds:6.2f} ms")

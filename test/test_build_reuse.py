@@ -23,7 +23,10 @@ from origami_ros.designs import catapult
 from origami_ros.designs.catapult import ARM_LENGTH, FOLD_ANGLE
 from origami_ros.model import compile as model_compile
 from origami_ros.model import mjcf
+from origami_ros.mesh.triangulate import Refinement
 from origami_ros.model.mjcf import build_model
+from origami_ros.pattern import load_pattern
+from origami_ros.resources import patterns_dir
 from origami_ros.sim import Simulation, creases
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
@@ -197,3 +200,20 @@ def test_a_model_mujoco_refuses_gets_mujocos_own_message_through_a_kept_spec():
     # the spec that failed is not kept: the next design of the structure compiles as its text does
     again = build_model(catapult(*CORNERS[1]))
     assert model_bytes(model_compile.compile_built(again)) == model_bytes(mujoco.MjModel.from_xml_string(again.xml))
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in patterns_dir().glob("*.yaml")))
+def test_every_example_mechanism_built_again_is_its_fresh_build(name):
+    """The example mechanisms (actuators, Dynamixel motors, merged key points, free objects), the
+    second build of each from what the first left, and meshed finer (refinement vertices as bodies)."""
+    pattern = load_pattern(patterns_dir() / f"{name}.yaml")
+    for refinement in (None, Refinement(max_area_m2=2e-4)):
+        builds = []
+        for _ in range(2):
+            built = build_model(pattern, refinement=refinement)
+            sim = Simulation(built, settle=False)
+            builds.append((built.xml, model_bytes(sim.model)))
+        with without_reuse():
+            built = build_model(pattern, refinement=refinement)
+            fresh = (built.xml, model_bytes(Simulation(built, settle=False).model))
+        assert builds[0] == fresh and builds[1] == fresh

@@ -8,6 +8,10 @@ triangle), so its in-plane stiffness is the material's, whatever the masses and 
 ``model/settings.py`` for why this and not edge equalities). Creases lie between flexes; their
 springs are ``sim/creases.py``'s. Motors are hinge bodies whose horns carry key points as welded
 children.
+
+The text is written once per structure (``MjcfStructure``: all of it but what moves with the key
+points) and kept as a template whose slots each design fills in, so a study's designs of one mesh
+topology do not build and serialize the element tree again.
 """
 
 from __future__ import annotations
@@ -606,7 +610,7 @@ def build_model(pattern: CreasePattern, settings: SimSettings | None = None,
             for pm in mesh.panels),
         actuators=_actuator_elements(pattern, settings, first_of))
 
-    # what moves with the key points, in the order the document holds it (MjcfStructure.slots)
+    # what moves with the key points, in the order the document holds it (MjcfStructure.slot_fields)
     values = [str(iterations)]
 
     def point_body(body: str, pos) -> None:

@@ -217,3 +217,11 @@ def test_every_example_mechanism_built_again_is_its_fresh_build(name):
             built = build_model(pattern, refinement=refinement)
             fresh = (built.xml, model_bytes(Simulation(built, settle=False).model))
         assert builds[0] == fresh and builds[1] == fresh
+
+
+def test_a_text_edited_after_the_build_is_compiled_as_edited():
+    built = build_model(catapult(*CORNERS[0]))
+    model_compile.compile_built(built)  # this thread now keeps the spec of its structure
+    edited = replace(built, xml=built.xml.replace('mass="0.001"', 'mass="0.002"'))
+    assert edited.xml != built.xml
+    assert model_bytes(model_compile.compile_built(edited)) == model_bytes(mujoco.MjModel.from_xml_string(edited.xml))

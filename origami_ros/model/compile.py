@@ -21,7 +21,7 @@ from typing import Callable
 
 import mujoco
 
-from .mjcf import BuiltModel, MjcfStructure
+from .mjcf import BuiltModel, MjcfStructure, mjcf_text
 
 KEPT_SPECS_PER_THREAD = 8
 
@@ -44,8 +44,12 @@ def _targets(spec: mujoco.MjSpec, structure: MjcfStructure) -> list[tuple[object
 
 def compile_built(built: BuiltModel) -> mujoco.MjModel:
     """``MjModel.from_xml_string(built.xml)``, through this thread's kept spec of ``built.structure``
-    when it has one. Raises what ``from_xml_string`` raises for a text MuJoCo refuses."""
-    if built.structure is None:
+    when it has one. Raises what ``from_xml_string`` raises for a text MuJoCo refuses.
+
+    Only a text that is exactly its structure with its values goes through a spec: one edited after
+    the build (``dataclasses.replace(built, xml=...)``) is compiled as the text it is."""
+    if built.structure is None or len(built.values) != built.structure.slots \
+            or mjcf_text(built.structure, list(built.values)) != built.xml:
         return mujoco.MjModel.from_xml_string(built.xml)
     kept: OrderedDict = getattr(_kept, "specs", None)
     if kept is None:

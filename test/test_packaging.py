@@ -203,7 +203,8 @@ def test_package_xml_exec_depends_match_what_the_code_imports():
 
 
 def test_package_xml_test_depends_match_what_the_tests_import():
-    local = {PACKAGE} | {path.stem for path in (REPO / "test").glob("*.py")}
+    # the tests' own helpers, and the benches' (test_build_reuse checks against the benches' fresh builds)
+    local = {PACKAGE} | {path.stem for folder in ("test", "bench") for path in (REPO / folder).glob("*.py")}
     needed = keys_for(third_party_imports(REPO / "test", local))
     declared = package_depends("test_depend")
     assert needed - declared - package_depends("exec_depend") == set(), "imported by tests but not a test_depend"

@@ -128,18 +128,23 @@ class Probe:
                 self.joint_time = (time.perf_counter(), msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
         return callback
 
-    def call(self, kind, name: str, request, timeout: float = 120.0):
-        """Call a service on a client kept for the run (no discovery in the timed path)."""
+    def call(self, kind, name: str, request, timeout: float = 120.0, tries: int = 4):
+        """Call a service on a client kept for the run (no discovery in the timed path), sending the
+        request again when no reply comes in ``timeout / tries`` s (every call here is idempotent: a
+        request sent right as the node comes back from its SIGSTOP was lost once, in one run)."""
         client = self.clients.get(name)
         if client is None:
             client = self.clients[name] = self.node.create_client(kind, name)
             assert client.wait_for_service(timeout_sec=30.0), f"service {name} never appeared"
-        done = threading.Event()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout):
-            raise TimeoutError(f"no reply from {name} in {timeout} s")
-        return future.result()
+        for attempt in range(tries):
+            done = threading.Event()
+            future = client.call_async(request)
+            future.add_done_callback(lambda _: done.set())
+            if done.wait(timeout / tries):
+                return future.result()
+            client.remove_pending_request(future)
+            print(f"no reply from {name} in {timeout / tries:g} s; sending it again", file=sys.stderr, flush=True)
+        raise TimeoutError(f"no reply from {name} in {tries} tries of {timeout / tries:g} s")
 
     def close(self) -> None:
         from origami_ros.ros.probe import close_probe

@@ -59,6 +59,9 @@ def test_lookups_and_checks():
     assert "nan is outside" in CATAPULT.problem("arm_length_m", float("nan"))
     assert "finite number" in CATAPULT.problem("arm_length_m", "long")
     assert "no design parameter 'span'" in CATAPULT.problem("span", 1.0)
+    # an integer past a float's range, and a huge value of the wrong type: a short reason, no exception
+    assert "integer of about 401 digits is outside" in CATAPULT.problem("fold_angle_deg", 10 ** 400)
+    assert len(CATAPULT.problem("arm_length_m", list(range(100_000)))) < 200
     assert CATAPULT.design({"arm_length_m": 0.12}) == {"fold_angle_deg": FOLD_ANGLE.default, "arm_length_m": 0.12}
     with pytest.raises(ValueError, match="default 5.0 must lie in bounds"):
         DesignParameter("x", 5.0, (0.0, 1.0), "m", "")

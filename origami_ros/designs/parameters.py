@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
+from ..pattern.limits import shown
 from ..pattern.types import CreasePattern
 
 
@@ -34,8 +35,11 @@ class DesignParameter:
     def problem(self, value: Any) -> str:
         """'' when ``value`` is a valid value of this parameter, else the reason (no name prefix)."""
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return f"expected a finite number, got {value!r}"
+            return f"expected a finite number, got {shown(value)}"
         lo, hi = self.bounds
+        # an integer past a float's range is out of range too (math.isfinite would raise on it)
+        if isinstance(value, int) and not lo <= value <= hi:
+            return f"{shown(value)} is outside [{lo:g}, {hi:g}] {self.unit}"
         if not (math.isfinite(value) and lo <= float(value) <= hi):
             return f"{value:g} is outside [{lo:g}, {hi:g}] {self.unit}"
         return ""

@@ -160,7 +160,7 @@ def _coord(value: Any, what: str) -> float:
     except (TypeError, ValueError, OverflowError):  # OverflowError: an int too large for a float
         raise EditError(f"{what}: expected a number in metres, got {_shown(value)}") from None
     if not math.isfinite(x):
-        raise EditError(f"{what}: expected a finite number, got {value!r}")
+        raise EditError(f"{what}: expected a finite number, got {_shown(value)}")
     if abs(x) > 5.0:
         raise EditError(f"{what}: {x} m is implausibly large (lengths are in metres)")
     x = round(x, COORD_DECIMALS)
@@ -173,7 +173,7 @@ def _number(value: Any, what: str, *, positive: bool = False, non_negative: bool
     except (TypeError, ValueError, OverflowError):  # OverflowError: an int too large for a float
         raise EditError(f"{what}: expected a number, got {_shown(value)}") from None
     if not math.isfinite(x):
-        raise EditError(f"{what}: expected a finite number, got {value!r}")
+        raise EditError(f"{what}: expected a finite number, got {_shown(value)}")
     if positive and x <= 0:
         raise EditError(f"{what}: must be positive, got {x:g}")
     if non_negative and x < 0:

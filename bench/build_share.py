@@ -127,17 +127,19 @@ def profile_build(designs: list[tuple[float, float]]) -> dict[str, dict[str, flo
                 Simulation(build_model(catapult(theta, length)), settle=False)
             profiler.disable()
         stats = pstats.Stats(profiler).stats
+
+        def cumulative(ending: str, function: str) -> float:
+            return sum(c for (file, _, func), (_, _, _, c, _) in stats.items()
+                       if file.endswith(ending) and func == function)
+
         label = ""
         sums: dict[str, float] = {}
         for name, ending, function in PROFILED:
             label = name or label
-            sums.setdefault(label, 0.0)
-            sums[label] += sum(cumulative for (file, _, func), (_, _, _, cumulative, _) in stats.items()
-                               if file.endswith(ending) and func == function)
-        sums["pattern, build_model and Simulation(...)"] = sum(cumulative for (file, _, func), (_, _, _, cumulative, _) in stats.items()
-                                if (file.endswith("sim/simulation.py") and func == "__init__")
-                                or (file.endswith("model/mjcf.py") and func == "build_model")
-                                or (file.endswith("designs/catapult.py") and func == "catapult"))
+            sums[label] = sums.get(label, 0.0) + cumulative(ending, function)
+        sums["pattern, build_model and Simulation(...)"] = sum(
+            cumulative(ending, function) for ending, function in
+            (("sim/simulation.py", "__init__"), ("model/mjcf.py", "build_model"), ("designs/catapult.py", "catapult")))
         out[way] = sums
     return out
 

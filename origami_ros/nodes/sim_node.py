@@ -456,8 +456,8 @@ class SimNode(Node):
                 value = Parameter.from_parameter_msg(message).value
             except ValueError:  # a type number rclpy does not know
                 return {}, f"evaluate_design: {message.name} has an unknown parameter type {message.value.type}"
-            name = message.name[len(DESIGN_PREFIX):] if message.name.startswith(DESIGN_PREFIX) else message.name
-            error = check_design_value(self.family, name, value) if message.name.startswith(DESIGN_PREFIX) \
+            name = message.name.removeprefix(DESIGN_PREFIX)
+            error = check_design_value(self.family, name, value) if name != message.name \
                 else f"'{message.name}' is not a design parameter (they are {DESIGN_PREFIX}<name>)"
             if not error and name in given:
                 error = f"{message.name} is given twice"
